@@ -1,0 +1,14 @@
+// hoifit: choosing a renderer backend.
+#pragma once
+#include <memory>
+#include <string>
+
+#include "hoifit/raster.hpp"
+
+namespace hoifit {
+
+// backend: "auto" (Vulkan when a device exists, else the CPU path with a one-line notice on
+// stderr), "vulkan" (error when there is none) or "cpu". device: see make_vulkan_rasterizer.
+std::unique_ptr<Rasterizer> make_rasterizer(const std::string& backend, int device = -1);
+
+}  // namespace hoifit

@@ -1,0 +1,49 @@
+// hoifit: whole-file reads, atomic writes and directory listings. Every failure is a
+// hoifit::Error (BadInput) whose message starts with the path: "<path>: <problem>".
+#pragma once
+#include <cstdint>
+#include <filesystem>
+#include <nlohmann/json_fwd.hpp>
+#include <string>
+#include <string_view>
+#include <vector>
+
+namespace hoifit {
+
+// Largest file read_file accepts unless told otherwise (1 GiB).
+inline constexpr std::uint64_t kDefaultMaxFileBytes = std::uint64_t{1} << 30;
+
+// The whole content of `path`. Errors: "no such file", "is a directory", "cannot open (...)",
+// "cannot read (...)", "too large (N bytes, limit M)" (or "(more than M bytes)" for a file
+// whose size is not known in advance, such as a pipe).
+std::string read_file(const std::filesystem::path& path,
+                      std::uint64_t max_bytes = kDefaultMaxFileBytes);
+
+// Replaces `path` with `bytes` so that readers see either the old file or the complete new
+// one: writes `<path>.tmp.<pid>` in the same directory, fsyncs it, renames it over `path`
+// and fsyncs the directory. On failure the temporary file is removed and `path` is left as
+// it was. Two threads of one process must not write the same path at the same time (they
+// would share the temporary name).
+void write_file_atomic(const std::filesystem::path& path, std::string_view bytes);
+
+// write_file_atomic of value.dump(2) followed by a newline. A string that is not valid
+// UTF-8 cannot be serialised and throws Error (Internal) naming the path.
+void write_json_atomic(const std::filesystem::path& path, const nlohmann::json& value);
+
+// `text` in single quotes for an error message that echoes file content: backslashes and
+// bytes outside printable ASCII become \xNN, and text longer than max_chars is cut off
+// with "...".
+std::string quote_excerpt(std::string_view text, std::size_t max_chars = 32);
+
+// Natural order of file names: runs of digits compare by numeric value ("frame2" <
+// "frame10"), everything else byte by byte. Names that differ only in leading zeros
+// ("f01", "f1") fall back to plain byte order, so the order is total.
+bool natural_less(std::string_view a, std::string_view b);
+
+// The regular files (symbolic links followed) directly in `dir` whose names end with
+// `suffix`, as dir / name, in natural_less order of the names. Errors: "no such directory",
+// "not a directory", "cannot list (...)".
+std::vector<std::filesystem::path> list_files(const std::filesystem::path& dir,
+                                              std::string_view suffix);
+
+}  // namespace hoifit

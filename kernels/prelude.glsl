@@ -1,0 +1,18 @@
+// kernels/prelude.glsl: the GLSL side of the GLSL/C++ common subset.
+//
+// Files in kernels/ are written once and compiled twice: into the shaders (this prelude)
+// and into the CPU backend (src/cpu/kernels.hpp, which includes them inside a namespace
+// where `real` is float or double and the vector types are GLM's). Rules for kernel code:
+//   - scalar/vector types: real, real2, real3, real4, int, uint, ivec2, ivec4, bool;
+//   - literals through constructors: real(0.5), never a bare 0.5 (double in C++);
+//   - output parameters: OUT(T) name, INOUT(T) name;
+//   - only functions both sides have: dot, min, max, clamp, abs, exp, sqrt, floor, ceil.
+#ifndef HOIFIT_PRELUDE_GLSL
+#define HOIFIT_PRELUDE_GLSL
+#define real float
+#define real2 vec2
+#define real3 vec3
+#define real4 vec4
+#define OUT(T) out T
+#define INOUT(T) inout T
+#endif

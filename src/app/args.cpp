@@ -1,0 +1,108 @@
+#include "app/args.hpp"
+
+#include <charconv>
+#include <cmath>
+#include <sstream>
+
+#include "hoifit/error.hpp"
+
+namespace hoifit::app {
+
+Args::Args(const std::vector<std::string>& argv, const std::set<std::string>& options,
+           const std::set<std::string>& flags) {
+  for (size_t i = 0; i < argv.size(); ++i) {
+    const std::string& a = argv[i];
+    if (a.rfind("--", 0) != 0) {
+      positional_.push_back(a);
+      continue;
+    }
+    std::string name = a.substr(2);
+    std::string value;
+    bool inline_value = false;
+    if (auto eq = name.find('='); eq != std::string::npos) {
+      value = name.substr(eq + 1);
+      name = name.substr(0, eq);
+      inline_value = true;
+    }
+    if (flags.count(name)) {
+      if (inline_value) throw bad_input("option --" + name + " takes no value");
+      flags_set_.insert(name);
+    } else if (options.count(name)) {
+      if (!inline_value) {
+        if (i + 1 >= argv.size()) throw bad_input("option --" + name + " needs a value");
+        value = argv[++i];
+      }
+      values_[name] = value;
+    } else {
+      throw bad_input("unknown option --" + name);
+    }
+  }
+}
+
+bool Args::has(const std::string& name) const {
+  return values_.count(name) || flags_set_.count(name);
+}
+
+std::string Args::str(const std::string& name, const std::string& fallback) const {
+  auto it = values_.find(name);
+  return it == values_.end() ? fallback : it->second;
+}
+
+std::string Args::required(const std::string& name) const {
+  auto it = values_.find(name);
+  if (it == values_.end()) throw bad_input("missing required option --" + name);
+  return it->second;
+}
+
+namespace {
+double parse_double(const std::string& name, const std::string& s) {
+  double v = 0;
+  auto [end, ec] = std::from_chars(s.data(), s.data() + s.size(), v);
+  if (ec != std::errc() || end != s.data() + s.size() || !std::isfinite(v))
+    throw bad_input("option --" + name + ": '" + s + "' is not a finite number");
+  return v;
+}
+long parse_long(const std::string& name, const std::string& s) {
+  long v = 0;
+  auto [end, ec] = std::from_chars(s.data(), s.data() + s.size(), v);
+  if (ec != std::errc() || end != s.data() + s.size())
+    throw bad_input("option --" + name + ": '" + s + "' is not an integer");
+  return v;
+}
+template <class T>
+T in_range(const std::string& name, T v, T lo, T hi) {
+  if (v < lo || v > hi) {
+    std::ostringstream os;
+    os << "option --" << name << ": " << v << " out of range [" << lo << ", " << hi << "]";
+    throw bad_input(os.str());
+  }
+  return v;
+}
+}  // namespace
+
+double Args::number(const std::string& name, double fallback, double lo, double hi) const {
+  auto it = values_.find(name);
+  if (it == values_.end()) return fallback;
+  return in_range(name, parse_double(name, it->second), lo, hi);
+}
+
+long Args::integer(const std::string& name, long fallback, long lo, long hi) const {
+  auto it = values_.find(name);
+  if (it == values_.end()) return fallback;
+  return in_range(name, parse_long(name, it->second), lo, hi);
+}
+
+std::vector<long> Args::integer_list(const std::string& name, const std::vector<long>& fallback,
+                                     long lo, long hi) const {
+  auto it = values_.find(name);
+  if (it == values_.end()) return fallback;
+  std::vector<long> out;
+  std::stringstream ss(it->second);
+  std::string part;
+  while (std::getline(ss, part, ','))
+    out.push_back(in_range(name, parse_long(name, part), lo, hi));
+  if (out.empty()) throw bad_input("option --" + name + ": empty list");
+  return out;
+}
+
+}  // namespace hoifit::app

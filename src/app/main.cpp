@@ -1,0 +1,54 @@
+// hoifit: recovers how a person opens an articulated object (its rotation, position, size
+// and per-frame part motion) from a monocular video, by fitting CAD models with a batched
+// differentiable soft silhouette renderer on Vulkan (or the CPU).
+#include <cstdio>
+#include <exception>
+#include <string>
+#include <vector>
+
+#include "app/commands.hpp"
+#include "hoifit/error.hpp"
+
+namespace {
+
+const char* kUsage = R"(usage: hoifit <command> [options]
+
+commands:
+  devices                      list Vulkan devices and the one hoifit would use
+  silhouette --mesh M.obj ...  render one mesh's soft silhouette (and dE/dV against a target)
+  bench raster                 renderer throughput, CPU and Vulkan
+
+Run `hoifit <command> --help` for its options.
+)";
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  std::vector<std::string> args(argv + 1, argv + argc);
+  if (args.empty() || args[0] == "--help" || args[0] == "-h" || args[0] == "help") {
+    std::fputs(kUsage, args.empty() ? stderr : stdout);
+    return args.empty() ? 2 : 0;
+  }
+  const std::string command = args[0];
+  args.erase(args.begin());
+  try {
+    if (command == "devices") return hoifit::app::cmd_devices(args);
+    if (command == "silhouette") return hoifit::app::cmd_silhouette(args);
+    if (command == "bench") return hoifit::app::cmd_bench(args);
+    if (command == "--version") {
+      std::puts("hoifit 0.1.0");
+      return 0;
+    }
+    std::fprintf(stderr, "hoifit: unknown command '%s'\n%s", command.c_str(), kUsage);
+    return 2;
+  } catch (const hoifit::Error& e) {
+    std::fprintf(stderr, "hoifit %s: %s\n", command.c_str(), e.what());
+    return e.exit_status();
+  } catch (const std::bad_alloc&) {
+    std::fprintf(stderr, "hoifit %s: out of memory\n", command.c_str());
+    return 4;
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "hoifit %s: internal error: %s\n", command.c_str(), e.what());
+    return 1;
+  }
+}

@@ -1,0 +1,102 @@
+// Checks and constants shared by both renderer backends.
+#include <cmath>
+#include <string>
+
+#include "core/raster_common.hpp"
+#include "hoifit/error.hpp"
+
+namespace hoifit {
+
+RasterConstants raster_constants(uint32_t width, uint32_t height, float sigma) {
+  RasterConstants c{};
+  c.blur2 = static_cast<float>(static_cast<double>(sigma) * std::log(1.0 / 1e-4 - 1.0));
+  double half = 0.5 * std::min(width, height);
+  c.ndc_scale2 = static_cast<float>(1.0 / (half * half));
+  // +1 pixel: the boxes only cull; the exact d <= blur2 test decides.
+  c.blur_pixels = static_cast<float>(std::sqrt(static_cast<double>(c.blur2)) * half + 1.0);
+  return c;
+}
+
+void validate_raster_scene(const RasterScene& scene) {
+  // 1 x 1 up to 16384 x 16384; larger masks are refused, not truncated.
+  constexpr uint32_t kMaxSide = 16384;
+  if (scene.width == 0 || scene.height == 0 || scene.width > kMaxSide || scene.height > kMaxSide)
+    throw bad_input("renderer: mask size " + std::to_string(scene.width) + "x" +
+                    std::to_string(scene.height) + " out of range (1.." +
+                    std::to_string(kMaxSide) + " per side)");
+  const size_t pixels = size_t(scene.width) * scene.height;
+  for (size_t m = 0; m < scene.masks.size(); ++m) {
+    const auto& mask = scene.masks[m];
+    if (mask.size() != pixels)
+      throw bad_input("renderer: mask " + std::to_string(m) + " has " +
+                      std::to_string(mask.size()) + " values, expected " +
+                      std::to_string(pixels));
+    for (float v : mask)
+      if (!std::isfinite(v))
+        throw bad_input("renderer: mask " + std::to_string(m) + " has a non-finite value");
+  }
+  for (size_t i = 0; i < scene.models.size(); ++i) {
+    const auto& model = scene.models[i];
+    for (const auto& tri : model.triangles)
+      for (uint32_t v : tri)
+        if (v >= model.vertex_count)
+          throw bad_input("renderer: model " + std::to_string(i) + " has a face index " +
+                          std::to_string(v) + " past its " +
+                          std::to_string(model.vertex_count) + " vertices");
+  }
+}
+
+void validate_raster_call(const RasterScene& scene, const std::vector<RasterItem>& items,
+                          const std::vector<float>& vertices, LossKind loss) {
+  if (vertices.size() % 3 != 0)
+    throw bad_input("renderer: vertex array length " + std::to_string(vertices.size()) +
+                    " is not a multiple of 3");
+  const size_t vertex_count = vertices.size() / 3;
+  for (size_t i = 0; i < items.size(); ++i) {
+    const RasterItem& it = items[i];
+    const std::string name = "renderer: item " + std::to_string(i);
+    if (it.model >= scene.models.size())
+      throw bad_input(name + ": model " + std::to_string(it.model) + " not in the scene");
+    if (loss != LossKind::None && it.mask >= scene.masks.size())
+      throw bad_input(name + ": mask " + std::to_string(it.mask) + " not in the scene");
+    if (size_t(it.vertex_offset) + scene.models[it.model].vertex_count > vertex_count)
+      throw bad_input(name + ": vertices " + std::to_string(it.vertex_offset) + ".." +
+                      std::to_string(it.vertex_offset + scene.models[it.model].vertex_count) +
+                      " past the " + std::to_string(vertex_count) + " given");
+    for (float k : it.K)
+      if (!std::isfinite(k)) throw bad_input(name + ": non-finite intrinsics");
+    if (!(it.K[0] > 0.0f) || !(it.K[1] > 0.0f))
+      throw bad_input(name + ": focal lengths must be positive");
+    if (!std::isfinite(it.weight)) throw bad_input(name + ": non-finite weight");
+  }
+}
+
+ModelAdjacency build_adjacency(const RasterModel& model) {
+  ModelAdjacency adj;
+  adj.start.assign(model.vertex_count + 1, 0);
+  for (const auto& tri : model.triangles)
+    for (uint32_t v : tri) ++adj.start[v + 1];
+  for (uint32_t v = 0; v < model.vertex_count; ++v) adj.start[v + 1] += adj.start[v];
+  adj.corners.resize(model.triangles.size() * 3);
+  std::vector<uint32_t> fill(adj.start.begin(), adj.start.end() - 1);
+  for (uint32_t f = 0; f < model.triangles.size(); ++f)
+    for (uint32_t c = 0; c < 3; ++c) adj.corners[fill[model.triangles[f][c]]++] = 3 * f + c;
+  return adj;
+}
+
+std::vector<uint8_t> finite_items(const std::vector<RasterItem>& items,
+                                  const std::vector<float>& vertices, const RasterScene& scene) {
+  std::vector<uint8_t> ok(items.size(), 1);
+  for (size_t i = 0; i < items.size(); ++i) {
+    const float* v = vertices.data() + size_t(items[i].vertex_offset) * 3;
+    const size_t n = size_t(scene.models[items[i].model].vertex_count) * 3;
+    for (size_t k = 0; k < n; ++k)
+      if (!std::isfinite(v[k])) {
+        ok[i] = 0;
+        break;
+      }
+  }
+  return ok;
+}
+
+}  // namespace hoifit

@@ -1,0 +1,429 @@
+// The Vulkan backend of the soft silhouette renderer. One submission evaluates a sub-batch
+// of items through eight dispatches (shaders/*.comp; math in kernels/):
+//   face_setup   (chunk, item)      FaceData per face, union tile rect per CHUNK faces
+//   bin_count    (tx, ty, item)     faces per tile
+//   bin_scan     (item)             tile offsets; the item's bin need -> host
+//   bin_fill     (tx, ty, item)     ascending face ids per tile
+//   raster_soft  (tx, ty, item)     forward, loss, backward into one slot per bin entry
+//   face_reduce  (face, item)       per-face gradient: its slots in tile order
+//   vertex_grad  (vertex, item)     per-vertex gradient through the projection
+//   item_energy  (item)             energy: tiles summed in a fixed order
+// Scratch buffers are per-item regions of fixed stride (max faces, max vertices, bin
+// capacity); sub-batches are sized so that every binding fits maxStorageBufferRange and a
+// memory budget. A sub-batch whose bins overflow is redone with larger bins (counted in
+// RasterResult::bin_regrows). Per call the host uploads item descriptors and vertices and
+// reads back energies and vertex gradients (and silhouettes only when asked).
+#include <algorithm>
+#include <cmath>
+#include <cstring>
+#include <limits>
+#include <memory>
+
+#include "core/raster_common.hpp"
+#include "cpu/kernels.hpp"
+#include "hoifit/error.hpp"
+#include "vulkan/context.hpp"
+
+namespace hoifit {
+namespace {
+
+namespace abi = kernels::abi;
+using vk::Buffer;
+using vk::Memory;
+
+constexpr uint64_t kScratchBudget = 768ull << 20;  // all per-item scratch of a submission
+
+uint32_t ceil_div(uint64_t a, uint64_t b) { return uint32_t((a + b - 1) / b); }
+
+class VulkanRasterizer final : public Rasterizer {
+ public:
+  explicit VulkanRasterizer(int device) {
+    vk::ContextOptions options;
+    options.device = device;
+    ctx_ = vk::Context::create(options);
+    rec_ = std::make_unique<vk::Recorder>(ctx_);
+  }
+
+  std::string name() const override { return "vulkan (" + ctx_->info().name + ")"; }
+
+  void set_scene(std::shared_ptr<const RasterScene> scene) override {
+    if (!scene) throw internal_error("renderer: null scene");
+    validate_raster_scene(*scene);
+    scene_ = scene;
+    std::vector<abi::ModelDesc> models;
+    std::vector<uint32_t> faces;
+    std::vector<uint32_t> adjacency;
+    face_stride_ = 1;
+    vertex_stride_ = 1;
+    for (const RasterModel& m : scene->models) {
+      abi::ModelDesc d{};
+      d.face_offset = uint32_t(faces.size() / 3);
+      d.face_count = uint32_t(m.triangles.size());
+      d.vertex_count = m.vertex_count;
+      for (const auto& t : m.triangles) faces.insert(faces.end(), t.begin(), t.end());
+      // Adjacency region: vertex_count + 1 absolute starts, then the corners.
+      ModelAdjacency adj = build_adjacency(m);
+      d.adj_offset = uint32_t(adjacency.size());
+      const uint32_t corners_at = d.adj_offset + m.vertex_count + 1;
+      for (uint32_t s : adj.start) adjacency.push_back(corners_at + s);
+      adjacency.insert(adjacency.end(), adj.corners.begin(), adj.corners.end());
+      models.push_back(d);
+      face_stride_ = std::max(face_stride_, d.face_count);
+      vertex_stride_ = std::max(vertex_stride_, d.vertex_count);
+    }
+    std::vector<float> masks;
+    for (const auto& m : scene->masks) masks.insert(masks.end(), m.begin(), m.end());
+    const uint64_t range = ctx_->info().max_storage_buffer_range;
+    if (masks.size() * 4 > range)
+      throw bad_input("renderer: the masks take " + std::to_string(masks.size() * 4 >> 20) +
+                      " MiB, more than this device binds at once (" +
+                      std::to_string(range >> 20) + " MiB); use a smaller mask size");
+    models_ = upload(models.data(), models.size() * sizeof(abi::ModelDesc));
+    faces_ = upload(faces.data(), faces.size() * 4);
+    adjacency_ = upload(adjacency.data(), adjacency.size() * 4);
+    masks_ = upload(masks.data(), masks.size() * 4);
+    // A first guess of the bin need (faces x tiles each face touches); grown when exceeded.
+    bin_capacity_ = std::max(bin_capacity_, face_stride_ * 4 + 1024);
+  }
+
+  RasterResult render(const std::vector<RasterItem>& items, const std::vector<float>& vertices,
+                      const RasterOptions& options) override {
+    check(items, vertices, options.loss);
+    if (!(options.sigma > 0.0f) || !std::isfinite(options.sigma))
+      throw bad_input("renderer: sigma must be positive and finite");
+    RasterResult out;
+    out.energy.assign(items.size(), 0.0f);
+    if (options.gradients) out.grad.assign(vertices.size(), 0.0f);
+    const size_t pixels = size_t(scene_->width) * scene_->height;
+    if (options.silhouette) out.silhouette.assign(items.size() * pixels, 0.0f);
+    const std::vector<uint8_t> finite = finite_items(items, vertices, *scene_);
+    const uint32_t batch =
+        sub_batch_size(options.silhouette, false, options.max_items_per_submission);
+    for (size_t first = 0; first < items.size(); first += batch) {
+      const uint32_t n = uint32_t(std::min<size_t>(batch, items.size() - first));
+      run_soft(items, vertices, options, first, n, out);
+    }
+    for (size_t i = 0; i < items.size(); ++i) {
+      if (finite[i]) continue;
+      out.energy[i] = std::numeric_limits<float>::quiet_NaN();
+      if (options.gradients) {
+        const size_t at = size_t(items[i].vertex_offset) * 3;
+        const size_t nv = size_t(scene_->models[items[i].model].vertex_count) * 3;
+        std::fill(out.grad.begin() + at, out.grad.begin() + at + nv,
+                  std::numeric_limits<float>::quiet_NaN());
+      }
+    }
+    return out;
+  }
+
+  HardResult render_hard(const std::vector<RasterItem>& items,
+                         const std::vector<float>& vertices) override {
+    check(items, vertices, LossKind::None);
+    const size_t pixels = size_t(scene_->width) * scene_->height;
+    HardResult out;
+    out.coverage.assign(items.size() * pixels, 0);
+    out.face.assign(items.size() * pixels, -1);
+    out.depth.assign(items.size() * pixels, std::numeric_limits<float>::infinity());
+    const uint32_t batch = sub_batch_size(false, true);
+    for (size_t first = 0; first < items.size(); first += batch) {
+      const uint32_t n = uint32_t(std::min<size_t>(batch, items.size() - first));
+      run_hard(items, vertices, first, n, out);
+    }
+    return out;
+  }
+
+ private:
+  // --- buffers -------------------------------------------------------------------------
+  Buffer upload(const void* data, uint64_t bytes) {
+    bytes = std::max<uint64_t>(bytes, 16);
+    Buffer staging = ctx_->create_buffer(bytes, Memory::Upload);
+    std::memset(staging.mapped(), 0, bytes);
+    if (data) std::memcpy(staging.mapped(), data, bytes);
+    Buffer device = ctx_->create_buffer(bytes, Memory::Device);
+    rec_->begin();
+    rec_->copy(staging, 0, device, 0, bytes);
+    rec_->submit_and_wait();
+    return device;
+  }
+
+  // Grow-only: reallocates when the buffer is smaller than asked.
+  void ensure(Buffer& b, uint64_t bytes, Memory memory) {
+    bytes = std::max<uint64_t>(bytes, 16);
+    if (b.size() < bytes) {
+      b = Buffer();
+      b = ctx_->create_buffer(bytes, memory);
+    }
+  }
+
+  // --- sizing --------------------------------------------------------------------------
+  uint32_t tiles() const { return tiles_x() * tiles_y(); }
+  uint32_t tiles_x() const { return ceil_div(scene_->width, abi::TILE); }
+  uint32_t tiles_y() const { return ceil_div(scene_->height, abi::TILE); }
+  uint32_t chunks() const { return ceil_div(face_stride_, abi::CHUNK); }
+
+  // Largest binding per item, in bytes, for the current bin capacity.
+  struct PerItem {
+    uint64_t largest = 0;
+    uint64_t total = 0;
+  };
+  PerItem per_item_bytes(bool silhouette, bool hard) const {
+    const uint64_t pixels = uint64_t(scene_->width) * scene_->height;
+    const uint64_t sizes[] = {
+        uint64_t(face_stride_) * sizeof(abi::FaceData),  // faces
+        uint64_t(chunks()) * 16,                          // chunk rects
+        uint64_t(tiles()) * 8,                            // tile info
+        uint64_t(tiles()) * 8,                            // tile results
+        uint64_t(bin_capacity_) * 4,                      // bins
+        hard ? 0 : uint64_t(bin_capacity_) * 24,          // slot gradients
+        hard ? 0 : uint64_t(face_stride_) * 24,           // face gradients
+        uint64_t(vertex_stride_) * 12 * 2,                // vertices in, gradients out
+        silhouette ? pixels * 4 : 0,                      // silhouettes
+        hard ? pixels * 8 : 0,                            // hard results
+    };
+    PerItem p;
+    for (uint64_t s : sizes) p.largest = std::max(p.largest, s), p.total += s;
+    return p;
+  }
+
+  uint32_t sub_batch_size(bool silhouette, bool hard, uint32_t cap = 0) const {
+    const vk::DeviceInfo& info = ctx_->info();
+    const PerItem p = per_item_bytes(silhouette, hard);
+    uint64_t n = info.max_storage_buffer_range / p.largest;
+    if (info.max_memory_allocation_size) n = std::min(n, info.max_memory_allocation_size / p.largest);
+    n = std::min<uint64_t>(n, std::max<uint64_t>(1, kScratchBudget / p.total));
+    n = std::min<uint64_t>(n, info.max_workgroup_count[2]);
+    n = std::min<uint64_t>(n, info.max_workgroup_count[1]);
+    if (cap) n = std::min<uint64_t>(n, cap);
+    if (n == 0)
+      throw Error(ErrorKind::OutOfMemory,
+                  "renderer: one item needs " + std::to_string(p.largest >> 20) +
+                      " MiB in one binding, more than " + info.name + " allows (" +
+                      std::to_string(info.max_storage_buffer_range >> 20) +
+                      " MiB); use a smaller mask or mesh");
+    return uint32_t(n);
+  }
+
+  // --- one sub-batch -------------------------------------------------------------------
+  abi::RasterParams params(const RasterOptions& o, uint32_t n, size_t first) const {
+    const RasterConstants c = raster_constants(scene_->width, scene_->height, o.sigma);
+    abi::RasterParams p{};
+    p.width = scene_->width;
+    p.height = scene_->height;
+    p.tiles_x = tiles_x();
+    p.tiles_y = tiles_y();
+    p.item_count = n;
+    p.face_stride = face_stride_;
+    p.vertex_stride = vertex_stride_;
+    p.bin_capacity = bin_capacity_;
+    p.sigma = o.sigma;
+    p.inv_sigma = 1.0f / o.sigma;
+    p.blur2 = c.blur2;
+    p.ndc_scale2 = c.ndc_scale2;
+    p.blur_pixels = c.blur_pixels;
+    p.loss = o.loss == LossKind::Mask ? abi::LOSS_MASK
+             : o.loss == LossKind::Mse ? abi::LOSS_MSE
+                                       : abi::LOSS_NONE;
+    p.flags = (o.silhouette ? abi::FLAG_WRITE_SILHOUETTE : 0u) |
+              (o.gradients ? abi::FLAG_GRADIENTS : 0u);
+    p.item_base = uint32_t(first);
+    return p;
+  }
+
+  // Packs the sub-batch's items and vertices (each item its own copy, so items may share
+  // vertices in the caller's array) into the upload buffers.
+  void pack(const std::vector<RasterItem>& items, const std::vector<float>& vertices,
+            size_t first, uint32_t n) {
+    ensure(items_, uint64_t(n) * sizeof(abi::ItemDesc), Memory::Upload);
+    ensure(vertices_, uint64_t(n) * vertex_stride_ * 12, Memory::Upload);
+    auto* desc = items_.data<abi::ItemDesc>();
+    float* packed = vertices_.data<float>();
+    for (uint32_t i = 0; i < n; ++i) {
+      const RasterItem& it = items[first + i];
+      const uint32_t nv = scene_->models[it.model].vertex_count;
+      abi::ItemDesc d{};
+      d.model = it.model;
+      d.mask = it.mask;
+      d.vertex_offset = i * vertex_stride_;
+      d.weight = it.weight;
+      d.K = glm::vec4(it.K[0], it.K[1], it.K[2], it.K[3]);
+      desc[i] = d;
+      std::memcpy(packed + size_t(d.vertex_offset) * 3, vertices.data() + size_t(it.vertex_offset) * 3,
+                  size_t(nv) * 12);
+    }
+  }
+
+  void ensure_scratch(uint32_t n, bool silhouette, bool hard) {
+    const uint64_t pixels = uint64_t(scene_->width) * scene_->height;
+    ensure(face_data_, uint64_t(n) * face_stride_ * sizeof(abi::FaceData), Memory::Device);
+    ensure(chunk_rects_, uint64_t(n) * chunks() * 16, Memory::Device);
+    ensure(tile_info_, uint64_t(n) * tiles() * 8, Memory::Device);
+    ensure(tile_result_, uint64_t(n) * tiles() * 8, Memory::Device);
+    ensure(bins_, uint64_t(n) * bin_capacity_ * 4, Memory::Device);
+    ensure(bin_need_, uint64_t(n) * 4, Memory::Readback);
+    if (!hard) {
+      ensure(slot_grad_, uint64_t(n) * bin_capacity_ * 24, Memory::Device);
+      ensure(face_grad_, uint64_t(n) * face_stride_ * 24, Memory::Device);
+      ensure(grad_out_, uint64_t(n) * vertex_stride_ * 12, Memory::Readback);
+      ensure(energy_, uint64_t(n) * 4, Memory::Readback);
+      ensure(silhouette_, silhouette ? uint64_t(n) * pixels * 4 : 16, Memory::Readback);
+    } else {
+      ensure(hard_out_, uint64_t(n) * pixels * 8, Memory::Readback);
+    }
+  }
+
+  using Ranges = std::vector<vk::BufferRange>;
+  static vk::BufferRange whole(const Buffer& b) { return {&b, 0, 0}; }
+
+  // The binning stages, shared by soft and hard mode. Returns false when some item's bins
+  // overflowed (after growing the capacity for the redo).
+  void record_binning(const abi::RasterParams& p, uint32_t n) {
+    const uint32_t push = sizeof(abi::RasterParams);
+    rec_->dispatch(ctx_->pipeline("face_setup", 6, push),
+                   Ranges{whole(items_), whole(models_), whole(faces_), whole(vertices_),
+                          whole(face_data_), whole(chunk_rects_)},
+                   &p, push, chunks(), n);
+    rec_->dispatch(ctx_->pipeline("bin_count", 5, push),
+                   Ranges{whole(items_), whole(models_), whole(face_data_), whole(chunk_rects_),
+                          whole(tile_info_)},
+                   &p, push, tiles_x(), tiles_y(), n);
+    rec_->dispatch(ctx_->pipeline("bin_scan", 2, push), Ranges{whole(tile_info_), whole(bin_need_)},
+                   &p, push, n);
+    rec_->dispatch(ctx_->pipeline("bin_fill", 6, push),
+                   Ranges{whole(items_), whole(models_), whole(face_data_), whole(chunk_rects_),
+                          whole(tile_info_), whole(bins_)},
+                   &p, push, tiles_x(), tiles_y(), n);
+  }
+
+  // After a submission: true when every item's bins fit; else grows the capacity.
+  bool bins_fit(uint32_t n, RasterResult* stats) {
+    uint32_t need = 0;
+    const uint32_t* needs = bin_need_.data<uint32_t>();
+    for (uint32_t i = 0; i < n; ++i) need = std::max(need, needs[i]);
+    if (need <= bin_capacity_) return true;
+    bin_capacity_ = need + need / 4 + 256;
+    if (stats) ++stats->bin_regrows;
+    return false;
+  }
+
+  void run_soft(const std::vector<RasterItem>& items, const std::vector<float>& vertices,
+                const RasterOptions& o, size_t first, uint32_t n, RasterResult& out) {
+    const bool backward = o.gradients && o.loss != LossKind::None;
+    for (;;) {
+      // The capacity may have grown: re-derive the sub-batch size and split further.
+      const uint32_t fit = sub_batch_size(o.silhouette, false, o.max_items_per_submission);
+      if (fit < n) {
+        for (uint32_t s = 0; s < n; s += fit)
+          run_soft(items, vertices, o, first + s, std::min(fit, n - s), out);
+        return;
+      }
+      pack(items, vertices, first, n);
+      ensure_scratch(n, o.silhouette, false);
+      const abi::RasterParams p = params(o, n, first);
+      const uint32_t push = sizeof(abi::RasterParams);
+      rec_->begin();
+      record_binning(p, n);
+      rec_->dispatch(ctx_->pipeline("raster_soft", 8, push),
+                     Ranges{whole(items_), whole(masks_), whole(face_data_), whole(tile_info_),
+                            whole(bins_), whole(slot_grad_), whole(tile_result_),
+                            whole(silhouette_)},
+                     &p, push, tiles_x(), tiles_y(), n);
+      if (backward) {
+        rec_->dispatch(ctx_->pipeline("face_reduce", 8, push),
+                       Ranges{whole(items_), whole(models_), whole(face_data_), whole(tile_info_),
+                              whole(bins_), whole(slot_grad_), whole(tile_result_),
+                              whole(face_grad_)},
+                       &p, push, ceil_div(face_stride_, 64), n);
+        rec_->dispatch(ctx_->pipeline("vertex_grad", 6, push),
+                       Ranges{whole(items_), whole(models_), whole(adjacency_), whole(vertices_),
+                              whole(face_grad_), whole(grad_out_)},
+                       &p, push, ceil_div(vertex_stride_, 64), n);
+      }
+      rec_->dispatch(ctx_->pipeline("item_energy", 3, push),
+                     Ranges{whole(items_), whole(tile_result_), whole(energy_)}, &p, push, n);
+      rec_->submit_and_wait();
+      ++out.submissions;
+      if (bins_fit(n, &out)) break;
+    }
+    const float* energy = energy_.data<float>();
+    const float* grad = grad_out_.data<float>();
+    const size_t pixels = size_t(scene_->width) * scene_->height;
+    for (uint32_t i = 0; i < n; ++i) {
+      const RasterItem& it = items[first + i];
+      out.energy[first + i] = energy[i];
+      if (o.gradients && backward) {
+        const size_t nv = size_t(scene_->models[it.model].vertex_count) * 3;
+        float* dst = out.grad.data() + size_t(it.vertex_offset) * 3;
+        const float* src = grad + size_t(i) * vertex_stride_ * 3;
+        for (size_t k = 0; k < nv; ++k) dst[k] += src[k];
+      }
+      if (o.silhouette)
+        std::memcpy(out.silhouette.data() + (first + i) * pixels,
+                    silhouette_.data<float>() + size_t(i) * pixels, pixels * 4);
+    }
+  }
+
+  void run_hard(const std::vector<RasterItem>& items, const std::vector<float>& vertices,
+                size_t first, uint32_t n, HardResult& out) {
+    RasterOptions o;
+    o.loss = LossKind::None;
+    o.gradients = false;
+    for (;;) {
+      const uint32_t fit = sub_batch_size(false, true);
+      if (fit < n) {
+        for (uint32_t s = 0; s < n; s += fit)
+          run_hard(items, vertices, first + s, std::min(fit, n - s), out);
+        return;
+      }
+      pack(items, vertices, first, n);
+      ensure_scratch(n, false, true);
+      const abi::RasterParams p = params(o, n, first);
+      const uint32_t push = sizeof(abi::RasterParams);
+      rec_->begin();
+      record_binning(p, n);
+      rec_->dispatch(ctx_->pipeline("raster_hard", 8, push),
+                     Ranges{whole(items_), whole(models_), whole(faces_), whole(vertices_),
+                            whole(face_data_), whole(tile_info_), whole(bins_), whole(hard_out_)},
+                     &p, push, tiles_x(), tiles_y(), n);
+      rec_->submit_and_wait();
+      if (bins_fit(n, nullptr)) break;
+    }
+    const size_t pixels = size_t(scene_->width) * scene_->height;
+    const uint32_t* hard = hard_out_.data<uint32_t>();
+    for (size_t k = 0; k < size_t(n) * pixels; ++k) {
+      const size_t at = first * pixels + k;
+      const uint32_t face_plus_one = hard[2 * k];
+      if (face_plus_one == 0) continue;
+      out.coverage[at] = 1;
+      out.face[at] = int32_t(face_plus_one - 1);
+      std::memcpy(&out.depth[at], &hard[2 * k + 1], 4);
+    }
+  }
+
+  void check(const std::vector<RasterItem>& items, const std::vector<float>& vertices,
+             LossKind loss) const {
+    if (!scene_) throw internal_error("renderer: render() before set_scene()");
+    validate_raster_call(*scene_, items, vertices, loss);
+  }
+
+  std::shared_ptr<vk::Context> ctx_;
+  std::unique_ptr<vk::Recorder> rec_;
+  std::shared_ptr<const RasterScene> scene_;
+  uint32_t face_stride_ = 1;
+  uint32_t vertex_stride_ = 1;
+  uint32_t bin_capacity_ = 4096;
+  // Scene data (device memory).
+  Buffer models_, faces_, adjacency_, masks_;
+  // Per call.
+  Buffer items_, vertices_;
+  // Scratch and results.
+  Buffer face_data_, chunk_rects_, tile_info_, tile_result_, bins_, slot_grad_, face_grad_;
+  Buffer bin_need_, grad_out_, energy_, silhouette_, hard_out_;
+};
+
+}  // namespace
+
+std::unique_ptr<Rasterizer> make_vulkan_rasterizer(int device) {
+  return std::make_unique<VulkanRasterizer>(device);
+}
+
+}  // namespace hoifit
