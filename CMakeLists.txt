@@ -101,7 +101,7 @@ target_include_directories(hoifit_lib SYSTEM PUBLIC ${OIIO_INCLUDE_DIR})
 target_compile_definitions(hoifit_lib PUBLIC GLM_FORCE_XYZW_ONLY GLM_ENABLE_EXPERIMENTAL)
 # The CPU backend's inner loops: let gcc vectorise (no trapping math; exact exp kept).
 set_source_files_properties(${CMAKE_SOURCE_DIR}/src/cpu/raster_cpu.cpp PROPERTIES
-  COMPILE_OPTIONS "-fno-trapping-math;-fno-math-errno")
+  COMPILE_OPTIONS "-fno-trapping-math;-fno-math-errno;-fopenmp-simd")
 if(HOIFIT_NATIVE)
   target_compile_options(hoifit_lib PRIVATE -march=native)
 endif()

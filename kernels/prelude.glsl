@@ -6,6 +6,8 @@
 //   - scalar/vector types: real, real2, real3, real4, int, uint, ivec2, ivec4, bool;
 //   - literals through constructors: real(0.5), never a bare 0.5 (double in C++);
 //   - output parameters: OUT(T) name, INOUT(T) name;
+//   - every function is declared KERNEL (nothing in GLSL; forced inlining in C++, so that
+//     the CPU backend's pixel loops vectorise);
 //   - only functions both sides have: dot, min, max, clamp, abs, exp, sqrt, floor, ceil.
 #ifndef HOIFIT_PRELUDE_GLSL
 #define HOIFIT_PRELUDE_GLSL
@@ -15,4 +17,5 @@
 #define real4 vec4
 #define OUT(T) out T
 #define INOUT(T) inout T
+#define KERNEL
 #endif

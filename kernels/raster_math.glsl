@@ -16,36 +16,56 @@ const real MAX_PIXEL = real(1e6);
 
 // Perspective projection of a camera-frame point (OpenCV: x right, y down, z forward):
 // returns (u, v, z) with u = fx x / z + cx, v = fy y / z + cy. K = (fx, fy, cx, cy).
-real3 project_point(real3 p, real4 K) {
+KERNEL real3 project_point(real3 p, real4 K) {
   return real3(K.x * p.x / p.z + K.z, K.y * p.y / p.z + K.w, p.z);
 }
 
 // Twice the signed area of (a, b, c), positive when counter-clockwise in a y-up frame.
-real edge_function(real2 a, real2 b, real2 p) {
+KERNEL real edge_function(real2 a, real2 b, real2 p) {
   return (p.x - a.x) * (b.y - a.y) - (p.y - a.y) * (b.x - a.x);
 }
 
+// The per-face constants of the distance computation, set up once per face (face_geom) and
+// used for every pixel: the 2D vertices, 1/|edge|^2 of the edges (v0,v1), (v1,v2), (v2,v0)
+// (0 for a zero-length edge) and the sign of the face's signed area.
+struct FaceGeom {
+  real2 v0;
+  real2 v1;
+  real2 v2;
+  real3 inv_len2;
+  real orient;
+};
+
+KERNEL real inverse_or_zero(real x) { return x > real(0) ? real(1) / x : real(0); }
+
+KERNEL FaceGeom face_geom(real2 v0, real2 v1, real2 v2) {
+  FaceGeom g;
+  g.v0 = v0;
+  g.v1 = v1;
+  g.v2 = v2;
+  g.inv_len2 = real3(inverse_or_zero(dot(v1 - v0, v1 - v0)), inverse_or_zero(dot(v2 - v1, v2 - v1)),
+                     inverse_or_zero(dot(v0 - v2, v0 - v2)));
+  g.orient = edge_function(v0, v1, v2) < real(0) ? real(-1) : real(1);
+  return g;
+}
+
 // Squared distance from p to the segment a-b; t is the clamped projection parameter.
-real segment_distance2(real2 p, real2 a, real2 b, OUT(real) t) {
+KERNEL real segment_distance2(real2 p, real2 a, real2 b, real inv_len2, OUT(real) t) {
   real2 ab = b - a;
-  real len2 = dot(ab, ab);
-  t = real(0);
-  if (len2 > real(0)) t = clamp(dot(p - a, ab) / len2, real(0), real(1));
+  t = clamp(dot(p - a, ab) * inv_len2, real(0), real(1));
   real2 q = a + t * ab - p;
   return dot(q, q);
 }
 
-// True when p lies strictly inside triangle (v0, v1, v2), whatever its winding.
-bool strictly_inside(real2 p, real2 v0, real2 v1, real2 v2) {
-  real w0 = edge_function(v1, v2, p);
-  real w1 = edge_function(v2, v0, p);
-  real w2 = edge_function(v0, v1, p);
-  return (w0 > real(0) && w1 > real(0) && w2 > real(0)) ||
-         (w0 < real(0) && w1 < real(0) && w2 < real(0));
+// True when p lies strictly inside the face, whatever its winding.
+KERNEL bool strictly_inside(real2 p, FaceGeom g) {
+  return edge_function(g.v1, g.v2, p) * g.orient > real(0) &&
+         edge_function(g.v2, g.v0, p) * g.orient > real(0) &&
+         edge_function(g.v0, g.v1, p) * g.orient > real(0);
 }
 
 // Inside or on the boundary (hard coverage at pixel centres).
-bool covers(real2 p, real2 v0, real2 v1, real2 v2) {
+KERNEL bool covers(real2 p, real2 v0, real2 v1, real2 v2) {
   real w0 = edge_function(v1, v2, p);
   real w1 = edge_function(v2, v0, p);
   real w2 = edge_function(v0, v1, p);
@@ -53,66 +73,67 @@ bool covers(real2 p, real2 v0, real2 v1, real2 v2) {
          (w0 <= real(0) && w1 <= real(0) && w2 <= real(0));
 }
 
-// The nearest edge of the triangle to p: 0 = (v0,v1), 1 = (v1,v2), 2 = (v2,v0); ties go
-// to the lower number. Returns the squared distance (pixels^2) and the edge's t.
-real nearest_edge(real2 p, real2 v0, real2 v1, real2 v2, OUT(int) edge, OUT(real) t) {
+// Where p is relative to a face: the squared distance (pixels^2) to its nearest edge,
+// which edge (0 = (v0,v1), 1 = (v1,v2), 2 = (v2,v0); ties go to the lower number), the
+// parameter t of the nearest point on it, and whether p is strictly inside.
+struct EdgeHit {
+  real d;
+  int edge;
+  real t;
+  bool inside;
+};
+
+KERNEL EdgeHit nearest_edge(real2 p, FaceGeom g) {
   real t0;
   real t1;
   real t2;
-  real d0 = segment_distance2(p, v0, v1, t0);
-  real d1 = segment_distance2(p, v1, v2, t1);
-  real d2 = segment_distance2(p, v2, v0, t2);
-  edge = 0;
-  t = t0;
-  real d = d0;
-  if (d1 < d) { d = d1; edge = 1; t = t1; }
-  if (d2 < d) { d = d2; edge = 2; t = t2; }
-  return d;
+  real d0 = segment_distance2(p, g.v0, g.v1, g.inv_len2.x, t0);
+  real d1 = segment_distance2(p, g.v1, g.v2, g.inv_len2.y, t1);
+  real d2 = segment_distance2(p, g.v2, g.v0, g.inv_len2.z, t2);
+  EdgeHit h;
+  h.edge = 0;
+  h.t = t0;
+  h.d = d0;
+  if (d1 < h.d) { h.d = d1; h.edge = 1; h.t = t1; }
+  if (d2 < h.d) { h.d = d2; h.edge = 2; h.t = t2; }
+  h.inside = strictly_inside(p, g);
+  return h;
 }
 
-// Signed squared distance from p to the triangle in pixels^2: negative strictly inside.
-real signed_distance2(real2 p, real2 v0, real2 v1, real2 v2) {
-  int edge;
-  real t;
-  real d = nearest_edge(p, v0, v1, v2, edge, t);
-  return strictly_inside(p, v0, v1, v2) ? -d : d;
+// Signed squared distance in pixels^2: negative strictly inside.
+KERNEL real signed_distance2(EdgeHit h) { return h.inside ? -h.d : h.d; }
+KERNEL real signed_distance2(real2 p, FaceGeom g) { return signed_distance2(nearest_edge(p, g)); }
+
+// Adds upstream * d(signed_distance2)/d(v0, v1, v2) to g0, g1, g2, for p's EdgeHit h. The
+// squared distance to the nearest point q = a + t (b - a) of the nearest edge has
+// d/da = -2 (p - q)(1 - t) and d/db = -2 (p - q) t (t is stationary or clamped, so it
+// contributes nothing).
+KERNEL void signed_distance2_grad(real2 p, FaceGeom g, EdgeHit h, real upstream, INOUT(real2) g0,
+                           INOUT(real2) g1, INOUT(real2) g2) {
+  real s = h.inside ? -upstream : upstream;
+  real2 a = h.edge == 0 ? g.v0 : (h.edge == 1 ? g.v1 : g.v2);
+  real2 b = h.edge == 0 ? g.v1 : (h.edge == 1 ? g.v2 : g.v0);
+  real2 r = (a + h.t * (b - a) - p) * (real(2) * s);  // = -2 (p - q) * s
+  real2 ga = r * (real(1) - h.t);
+  real2 gb = r * h.t;
+  g0 += h.edge == 0 ? ga : (h.edge == 2 ? gb : real2(real(0)));
+  g1 += h.edge == 1 ? ga : (h.edge == 0 ? gb : real2(real(0)));
+  g2 += h.edge == 2 ? ga : (h.edge == 1 ? gb : real2(real(0)));
 }
 
-// Adds upstream * d(signed_distance2)/d(v0, v1, v2) to g0, g1, g2. The squared distance
-// to the nearest point q = a + t (b - a) of the nearest edge has d/da = -2 (p - q)(1 - t)
-// and d/db = -2 (p - q) t (t is stationary or clamped, so it contributes nothing).
-void signed_distance2_grad(real2 p, real2 v0, real2 v1, real2 v2, real upstream,
-                           INOUT(real2) g0, INOUT(real2) g1, INOUT(real2) g2) {
-  int edge;
-  real t;
-  nearest_edge(p, v0, v1, v2, edge, t);
-  real s = strictly_inside(p, v0, v1, v2) ? -upstream : upstream;
-  real2 a = edge == 0 ? v0 : (edge == 1 ? v1 : v2);
-  real2 b = edge == 0 ? v1 : (edge == 1 ? v2 : v0);
-  real2 r = (a + t * (b - a) - p) * (real(2) * s);  // = -2 (p - q) * s
-  real2 ga = r * (real(1) - t);
-  real2 gb = r * t;
-  if (edge == 0) { g0 += ga; g1 += gb; }
-  else if (edge == 1) { g1 += ga; g2 += gb; }
-  else { g2 += ga; g0 += gb; }
-}
-
-// D = sigmoid(-d / sigma) and its complement 1 - D, both without overflow or cancellation.
-void soft_probability(real d, real inv_sigma, OUT(real) D, OUT(real) Dc) {
+// D = sigmoid(-d / sigma) and its complement 1 - D, both without overflow or cancellation:
+// with e = exp(-|x|) <= 1, the larger of the two is 1 / (1 + e) and the smaller e / (1 + e).
+KERNEL void soft_probability(real d, real inv_sigma, OUT(real) D, OUT(real) Dc) {
   real x = -d * inv_sigma;
-  if (x >= real(0)) {
-    real e = exp(-x);
-    D = real(1) / (real(1) + e);
-    Dc = e / (real(1) + e);
-  } else {
-    real e = exp(x);
-    D = e / (real(1) + e);
-    Dc = real(1) / (real(1) + e);
-  }
+  real e = exp(-abs(x));
+  real big = real(1) / (real(1) + e);
+  real small = e * big;
+  D = x >= real(0) ? big : small;
+  Dc = x >= real(0) ? small : big;
 }
 
 // The per-pixel mask loss and its derivative dloss/dS. S silhouette, M target.
-real pixel_loss(real S, real M, uint loss, OUT(real) dloss) {
+KERNEL real pixel_loss(real S, real M, uint loss, OUT(real) dloss) {
   real w = real(1);
   if (loss == 0u) w = (S > real(0) ? real(0.3) : real(0)) + real(0.6) * M + real(0.1);
   real r = S - M;
@@ -122,7 +143,7 @@ real pixel_loss(real S, real M, uint loss, OUT(real) dloss) {
 
 // Whether a projected face takes part: every z > Z_EPS, coordinates within MAX_PIXEL and
 // twice-area in NDC^2 above AREA_EPS (NaN and inf fail every test).
-bool face_takes_part(real3 q0, real3 q1, real3 q2, real ndc_scale2) {
+KERNEL bool face_takes_part(real3 q0, real3 q1, real3 q2, real ndc_scale2) {
   if (!(q0.z > Z_EPS && q1.z > Z_EPS && q2.z > Z_EPS)) return false;
   real extent = max(max(max(abs(q0.x), abs(q0.y)), max(abs(q1.x), abs(q1.y))),
                     max(abs(q2.x), abs(q2.y)));
@@ -136,7 +157,7 @@ bool face_takes_part(real3 q0, real3 q1, real3 q2, real ndc_scale2) {
 // Face setup: whether the face takes part and its conservative pixel rectangle, inclusive,
 // clamped to the image: every pixel whose centre lies within blur_pixels of the face's 2D
 // bounding box. An empty rectangle (min > max) means the face is skipped or off screen.
-bool face_pixel_rect(real3 q0, real3 q1, real3 q2, real ndc_scale2, real blur_pixels,
+KERNEL bool face_pixel_rect(real3 q0, real3 q1, real3 q2, real ndc_scale2, real blur_pixels,
                      int width, int height, OUT(ivec2) rmin, OUT(ivec2) rmax) {
   rmin = ivec2(0, 0);
   rmax = ivec2(-1, -1);
@@ -162,7 +183,7 @@ bool face_pixel_rect(real3 q0, real3 q1, real3 q2, real ndc_scale2, real blur_pi
 
 // The chain rule through the projection: given dE/du, dE/dv at a projected vertex, the
 // gradient with respect to the camera-frame vertex p.
-real3 projection_grad(real3 p, real4 K, real2 g) {
+KERNEL real3 projection_grad(real3 p, real4 K, real2 g) {
   real iz = real(1) / p.z;
   real gx = g.x * K.x * iz;
   real gy = g.y * K.y * iz;
@@ -171,7 +192,7 @@ real3 projection_grad(real3 p, real4 K, real2 g) {
 
 // Perspective-correct depth at p of the face with projected vertices v0..v2 and camera
 // depths z0..z2 (screen barycentrics l_i, z = 1 / sum(l_i / z_i)).
-real perspective_depth(real2 p, real2 v0, real2 v1, real2 v2, real z0, real z1, real z2) {
+KERNEL real perspective_depth(real2 p, real2 v0, real2 v1, real2 v2, real z0, real z1, real z2) {
   real area = edge_function(v0, v1, v2);
   real l0 = edge_function(v1, v2, p) / area;
   real l1 = edge_function(v2, v0, p) / area;

@@ -10,7 +10,6 @@
 layout(push_constant) uniform Push { RasterParams P; };
 
 uint tile_count_total() { return P.tiles_x * P.tiles_y; }
-uint chunks_per_item() { return (P.face_stride + uint(CHUNK) - 1u) / uint(CHUNK); }
 bool rect_empty(ivec4 r) { return r.x > r.z || r.y > r.w; }
 // Tile rectangle (inclusive) of a face's pixel rectangle.
 ivec4 tile_rect(ivec2 rmin, ivec2 rmax) {

@@ -7,9 +7,8 @@
 
 // Tiles are TILE x TILE pixels; faces are binned per tile in face-index order.
 const int TILE = 16;
-// Faces are grouped in chunks of CHUNK consecutive faces with a union tile rectangle, so
-// binning skips whole chunks that miss a tile.
-const int CHUNK = 32;
+// The Vulkan binning splits each item's faces into this many segments, one lane each.
+const uint BIN_SEGMENTS = 32u;
 
 const uint LOSS_MASK = 0u;  // 0.3*P(S-M)^2 + 0.6*M(S-M)^2 + 0.1*(S-M)^2, P = [S > 0]
 const uint LOSS_MSE = 1u;   // (S-M)^2

@@ -1,28 +1,24 @@
 #version 450
 #extension GL_GOOGLE_include_directive : require
-// Stage 1: per (chunk of CHUNK faces, item): project the face, compute its pixel rectangle
-// (kernels: face_pixel_rect) and the chunk's union tile rectangle.
+// Stage 1: per (face, item): project the face and compute its conservative pixel rectangle
+// (kernels: project_point, face_pixel_rect). Faces past the model's count are left empty.
 #include "raster_shader_common.glsl"
-layout(local_size_x = 32) in;  // == CHUNK
+layout(local_size_x = 64) in;
 
 layout(std430, binding = 0) readonly buffer Items { ItemDesc items[]; };
 layout(std430, binding = 1) readonly buffer Models { ModelDesc models[]; };
 layout(std430, binding = 2) readonly buffer Faces { uint face_index[]; };
 layout(std430, binding = 3) readonly buffer Vertices { float vertices[]; };
 layout(std430, binding = 4) writeonly buffer FaceOut { FaceData faces[]; };
-layout(std430, binding = 5) writeonly buffer ChunkOut { ivec4 chunk_rects[]; };
-
-shared ivec4 lane_rect[32];
 
 vec3 vertex_at(uint i) { return vec3(vertices[3u * i], vertices[3u * i + 1u], vertices[3u * i + 2u]); }
 
 void main() {
   uint item = gl_WorkGroupID.y;
-  uint chunk = gl_WorkGroupID.x;
-  uint lane = gl_LocalInvocationID.x;
+  uint f = gl_GlobalInvocationID.x;
+  if (f >= P.face_stride) return;
   ItemDesc it = items[item];
   ModelDesc m = models[it.model];
-  uint f = chunk * uint(CHUNK) + lane;
   FaceData fd;
   fd.p0 = vec2(0.0);
   fd.p1 = vec2(0.0);
@@ -40,16 +36,5 @@ void main() {
     face_pixel_rect(q0, q1, q2, P.ndc_scale2, P.blur_pixels, int(P.width), int(P.height),
                     fd.rect_min, fd.rect_max);
   }
-  if (f < P.face_stride) faces[item * P.face_stride + f] = fd;
-  lane_rect[lane] = tile_rect(fd.rect_min, fd.rect_max);
-  barrier();
-  if (lane == 0u) {
-    ivec4 u = ivec4(1 << 30, 1 << 30, -1, -1);
-    for (uint k = 0u; k < 32u; ++k) {
-      ivec4 r = lane_rect[k];
-      if (rect_empty(r)) continue;
-      u = ivec4(min(u.xy, r.xy), max(u.zw, r.zw));
-    }
-    chunk_rects[item * chunks_per_item() + chunk] = u;
-  }
+  faces[item * P.face_stride + f] = fd;
 }

@@ -1,13 +1,21 @@
 #version 450
 #extension GL_GOOGLE_include_directive : require
-// Stage 5: per (tile, item), forward and backward of the soft silhouette.
-// Forward: each of the 32 lanes owns 8 pixels of the 16 x 16 tile (column lane % 16, rows
-// lane / 16 + 2k); the tile's faces are staged CHUNK at a time in shared memory and each
-// pixel multiplies (1 - D_j) in face order (kernels: signed_distance2, soft_probability).
-// Loss per pixel (pixel_loss); the tile's energy is summed in lane order.
-// Backward: the pixels with a non-zero dE/dS * T are compacted in order; each lane then
-// takes bin entries and sums its face's gradient over those pixels into the entry's slot.
-// No float atomics anywhere: every slot has one writer.
+#extension GL_KHR_shader_subgroup_basic : require
+#extension GL_KHR_shader_subgroup_arithmetic : require
+#extension GL_EXT_control_flow_attributes : require
+// Stage 3: per (tile, item), forward and backward of the soft silhouette.
+//
+// The 32 lanes of a 16 x 16 tile each own one column of 8 pixels; lanes 8k..8k+7 cover an
+// 8 x 8 block, so a subgroup of 8 (lavapipe) skips a face that misses its block. The tile's
+// faces are staged 32 at a time in shared memory, with their distance constants
+// (kernels: face_geom).
+// Forward: each pixel multiplies (1 - D_j) over the tile's faces in face order
+// (signed_distance2, soft_probability); then the loss per pixel (pixel_loss) and the
+// tile's energy, summed in lane order.
+// Backward: the same loop over faces; each lane sums its pixels' contributions to the
+// face's vertex gradient (signed_distance2_grad), the subgroup adds them (subgroupAdd), and
+// the subgroups' partial sums are added in subgroup order into the face's bin slot. No float
+// atomics: every slot has one writer and a fixed summation order.
 #include "raster_shader_common.glsl"
 layout(local_size_x = 32) in;
 
@@ -20,15 +28,48 @@ layout(std430, binding = 5) writeonly buffer SlotGrad { float slot_grad[]; };
 layout(std430, binding = 6) writeonly buffer TileResult { float tile_result[]; };  // energy, active
 layout(std430, binding = 7) writeonly buffer Silhouette { float silhouette[]; };
 
-const uint PIX = 8u;  // pixels per lane
-shared vec2 s_p0[32];
-shared vec2 s_p1[32];
-shared vec2 s_p2[32];
+const uint PIX = 8u;            // pixels per lane
+const uint MAX_SUBGROUPS = 8u;  // the host requires a subgroup size >= 4
+shared vec2 s_v0[32];
+shared vec2 s_v1[32];
+shared vec2 s_v2[32];
+shared vec3 s_inv[32];
+shared float s_orient[32];
 shared ivec4 s_rect[32];
 shared float s_energy[32];
-shared uint s_active_count[32];
-shared uint s_active_pixel[256];
-shared float s_active_g[256];
+shared uint s_active[32];
+shared float s_part[32 * MAX_SUBGROUPS * 6];
+
+// Stages bin entries [start, start + 32) of the tile; returns how many there are.
+uint stage_faces(uint bin_base, uint count, uint start, uint item) {
+  uint lane = gl_LocalInvocationID.x;
+  if (start + lane < count) {
+    FaceData fd = faces[item * P.face_stride + bins[bin_base + start + lane]];
+    FaceGeom g = face_geom(fd.p0, fd.p1, fd.p2);
+    s_v0[lane] = g.v0;
+    s_v1[lane] = g.v1;
+    s_v2[lane] = g.v2;
+    s_inv[lane] = g.inv_len2;
+    s_orient[lane] = g.orient;
+    s_rect[lane] = ivec4(fd.rect_min, fd.rect_max);
+  }
+  barrier();
+  return min(32u, count - start);
+}
+
+FaceGeom staged(uint j) {
+  FaceGeom g;
+  g.v0 = s_v0[j];
+  g.v1 = s_v1[j];
+  g.v2 = s_v2[j];
+  g.inv_len2 = s_inv[j];
+  g.orient = s_orient[j];
+  return g;
+}
+
+bool misses(ivec4 r, ivec4 block) {
+  return r.x > block.z || r.z < block.x || r.y > block.w || r.w < block.y;
+}
 
 void main() {
   uint item = gl_WorkGroupID.z;
@@ -37,126 +78,121 @@ void main() {
   uint info = 2u * (item * tile_count_total() + tile);
   uint count = tile_info[info];
   uint offset = tile_info[info + 1u];
-  bool overflow = offset + count > P.bin_capacity;  // uniform; the host redoes the batch
-  if (overflow) count = 0u;
+  if (offset + count > P.bin_capacity) count = 0u;  // overflow: the host redoes the batch
   uint bin_base = item * P.bin_capacity + offset;
   ItemDesc it = items[item];
 
-  int x0 = int(gl_WorkGroupID.x) * TILE;
-  int y0 = int(gl_WorkGroupID.y) * TILE;
-  int px = x0 + int(lane % 16u);
-  int py0 = y0 + int(lane / 16u);
+  int px = int(gl_WorkGroupID.x) * TILE + int((lane & 7u) | (((lane >> 3u) & 1u) << 3u));
+  int py0 = int(gl_WorkGroupID.y) * TILE + int(lane >> 4u) * int(PIX);
+  // The pixels of this lane's subgroup: faces missing them are skipped by the subgroup.
+  ivec4 block = ivec4(subgroupMin(px), subgroupMin(py0), subgroupMax(px),
+                      subgroupMax(py0) + int(PIX) - 1);
 
   float T[PIX];
-  for (uint k = 0u; k < PIX; ++k) T[k] = 1.0;
-
+  [[unroll]] for (uint k = 0u; k < PIX; ++k) T[k] = 1.0;
   for (uint start = 0u; start < count; start += 32u) {
-    if (start + lane < count) {
-      FaceData fd = faces[item * P.face_stride + bins[bin_base + start + lane]];
-      s_p0[lane] = fd.p0;
-      s_p1[lane] = fd.p1;
-      s_p2[lane] = fd.p2;
-      s_rect[lane] = ivec4(fd.rect_min, fd.rect_max);
-    }
-    barrier();
-    uint n = min(32u, count - start);
+    uint n = stage_faces(bin_base, count, start, item);
     for (uint j = 0u; j < n; ++j) {
       ivec4 r = s_rect[j];
-      if (px < r.x || px > r.z) continue;
-      vec2 a = s_p0[j];
-      vec2 b = s_p1[j];
-      vec2 c = s_p2[j];
-      for (uint k = 0u; k < PIX; ++k) {
-        int py = py0 + 2 * int(k);
-        if (py < r.y || py > r.w) continue;
+      if (misses(r, block)) continue;  // uniform in the subgroup
+      FaceGeom g = staged(j);
+      bool column = px >= r.x && px <= r.z;
+      [[unroll]] for (uint k = 0u; k < PIX; ++k) {
+        int py = py0 + int(k);
+        if (py < r.y || py > r.w) continue;  // uniform: the subgroup shares its rows
         vec2 p = vec2(float(px) + 0.5, float(py) + 0.5);
-        float d = signed_distance2(p, a, b, c) * P.ndc_scale2;
-        if (d <= P.blur2) {
-          float D;
-          float Dc;
-          soft_probability(d, P.inv_sigma, D, Dc);
-          T[k] *= Dc;
-        }
+        float d = signed_distance2(p, g) * P.ndc_scale2;
+        float D;
+        float Dc;
+        soft_probability(d, P.inv_sigma, D, Dc);
+        T[k] *= column && d <= P.blur2 ? Dc : 1.0;
       }
     }
     barrier();
   }
 
-  // Loss per pixel.
+  // Loss per pixel; g = dE/dS * T is what the backward needs.
   bool has_loss = P.loss != LOSS_NONE;
   float scale = it.weight / (float(P.width) * float(P.height));
   float energy = 0.0;
   float g[PIX];
   uint n_active = 0u;
-  for (uint k = 0u; k < PIX; ++k) {
-    int py = py0 + 2 * int(k);
+  [[unroll]] for (uint k = 0u; k < PIX; ++k) {
+    int py = py0 + int(k);
     g[k] = 0.0;
-    if (px >= int(P.width) || py >= int(P.height)) continue;
-    uint pixel = uint(py) * P.width + uint(px);
-    float S = 1.0 - T[k];
-    if (has_loss) {
-      float dloss;
-      energy += pixel_loss(S, masks[it.mask * P.width * P.height + pixel], P.loss, dloss);
-      g[k] = dloss * scale * T[k];
-      if (g[k] != 0.0) ++n_active;
+    if (px < int(P.width) && py < int(P.height)) {
+      uint pixel = uint(py) * P.width + uint(px);
+      float S = 1.0 - T[k];
+      if (has_loss) {
+        float dloss;
+        energy += pixel_loss(S, masks[it.mask * P.width * P.height + pixel], P.loss, dloss);
+        g[k] = dloss * scale * T[k];
+        n_active += g[k] != 0.0 ? 1u : 0u;
+      }
+      if ((P.flags & FLAG_WRITE_SILHOUETTE) != 0u)
+        silhouette[item * P.width * P.height + pixel] = S;
     }
-    if ((P.flags & FLAG_WRITE_SILHOUETTE) != 0u)
-      silhouette[item * P.width * P.height + pixel] = S;
   }
   s_energy[lane] = energy;
-  s_active_count[lane] = n_active;
+  s_active[lane] = n_active;
   barrier();
-  uint before = 0u;
   uint total_active = 0u;
-  for (uint k = 0u; k < 32u; ++k) {
-    before += k < lane ? s_active_count[k] : 0u;
-    total_active += s_active_count[k];
-  }
+  for (uint k = 0u; k < 32u; ++k) total_active += s_active[k];
+  bool backward = (P.flags & FLAG_GRADIENTS) != 0u && has_loss && total_active > 0u;
   if (lane == 0u) {
     float e = 0.0;
     for (uint k = 0u; k < 32u; ++k) e += s_energy[k];
-    tile_result[2u * (item * tile_count_total() + tile)] = e;
-    bool backward = (P.flags & FLAG_GRADIENTS) != 0u && has_loss;
-    tile_result[2u * (item * tile_count_total() + tile) + 1u] =
-        backward ? float(total_active) : 0.0;
+    tile_result[info] = e;
+    tile_result[info + 1u] = backward ? float(total_active) : 0.0;
   }
-  if ((P.flags & FLAG_GRADIENTS) == 0u || !has_loss || total_active == 0u) return;  // uniform
+  if (!backward) return;  // uniform
 
-  // Ordered compaction of the active pixels (local index ty * 16 + tx, and g).
-  for (uint k = 0u; k < PIX; ++k) {
-    if (g[k] == 0.0) continue;
-    s_active_pixel[before] = (lane / 16u + 2u * k) * 16u + lane % 16u;
-    s_active_g[before] = g[k];
-    ++before;
-  }
-  barrier();
-
-  for (uint e = lane; e < count; e += 32u) {
-    FaceData fd = faces[item * P.face_stride + bins[bin_base + e]];
-    vec2 g0 = vec2(0.0);
-    vec2 g1 = vec2(0.0);
-    vec2 g2 = vec2(0.0);
-    for (uint j = 0u; j < total_active; ++j) {
-      uint lp = s_active_pixel[j];
-      int x = x0 + int(lp % 16u);
-      int y = y0 + int(lp / 16u);
-      if (x < fd.rect_min.x || x > fd.rect_max.x || y < fd.rect_min.y || y > fd.rect_max.y)
-        continue;
-      vec2 p = vec2(float(x) + 0.5, float(y) + 0.5);
-      float d = signed_distance2(p, fd.p0, fd.p1, fd.p2) * P.ndc_scale2;
-      if (d > P.blur2) continue;
-      float D;
-      float Dc;
-      soft_probability(d, P.inv_sigma, D, Dc);
-      signed_distance2_grad(p, fd.p0, fd.p1, fd.p2, -s_active_g[j] * D * P.inv_sigma * P.ndc_scale2,
-                            g0, g1, g2);
+  for (uint start = 0u; start < count; start += 32u) {
+    barrier();  // the previous chunk's s_part and staged faces are consumed
+    uint n = stage_faces(bin_base, count, start, item);
+    for (uint j = 0u; j < n; ++j) {
+      ivec4 r = s_rect[j];
+      vec2 a0 = vec2(0.0);
+      vec2 a1 = vec2(0.0);
+      vec2 a2 = vec2(0.0);
+      if (!misses(r, block)) {  // uniform in the subgroup
+        FaceGeom geom = staged(j);
+        bool column = px >= r.x && px <= r.z;
+        [[unroll]] for (uint k = 0u; k < PIX; ++k) {
+          int py = py0 + int(k);
+          if (py < r.y || py > r.w) continue;  // uniform: the subgroup shares its rows
+          vec2 p = vec2(float(px) + 0.5, float(py) + 0.5);
+          EdgeHit h = nearest_edge(p, geom);
+          float d = signed_distance2(h) * P.ndc_scale2;
+          float D;
+          float Dc;
+          soft_probability(d, P.inv_sigma, D, Dc);
+          bool use = column && d <= P.blur2;
+          // dS/dd = -D T / sigma; g holds dE/dS * T (zero for inactive pixels).
+          signed_distance2_grad(p, geom, h, use ? -g[k] * D * P.inv_sigma * P.ndc_scale2 : 0.0,
+                                a0, a1, a2);
+        }
+        a0 = subgroupAdd(a0);
+        a1 = subgroupAdd(a1);
+        a2 = subgroupAdd(a2);
+      }
+      if (subgroupElect()) {
+        uint at = (j * MAX_SUBGROUPS + gl_SubgroupID) * 6u;
+        s_part[at] = a0.x;
+        s_part[at + 1u] = a0.y;
+        s_part[at + 2u] = a1.x;
+        s_part[at + 3u] = a1.y;
+        s_part[at + 4u] = a2.x;
+        s_part[at + 5u] = a2.y;
+      }
     }
-    uint slot = 6u * (bin_base + e);
-    slot_grad[slot] = g0.x;
-    slot_grad[slot + 1u] = g0.y;
-    slot_grad[slot + 2u] = g1.x;
-    slot_grad[slot + 3u] = g1.y;
-    slot_grad[slot + 4u] = g2.x;
-    slot_grad[slot + 5u] = g2.y;
+    barrier();
+    if (lane < n) {
+      float acc[6] = float[6](0.0, 0.0, 0.0, 0.0, 0.0, 0.0);
+      for (uint sg = 0u; sg < gl_NumSubgroups; ++sg)
+        for (uint c = 0u; c < 6u; ++c) acc[c] += s_part[(lane * MAX_SUBGROUPS + sg) * 6u + c];
+      uint slot = 6u * (bin_base + start + lane);
+      for (uint c = 0u; c < 6u; ++c) slot_grad[slot + c] = acc[c];
+    }
   }
 }

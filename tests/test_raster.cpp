@@ -266,7 +266,8 @@ TEST(RasterParity, HardModeAgrees) {
 }
 
 TEST(RasterParity, NonSquareAndTinyMasks) {
-  for (auto [W, H] : {std::pair<uint32_t, uint32_t>{640, 360}, {1, 1}, {17, 5}}) {
+  for (auto [W, H] : {std::pair<uint32_t, uint32_t>{640, 360}, {640, 640}, {1, 1}, {17, 5}}) {
+    SCOPED_TRACE(testing::Message() << W << "x" << H);
     const RasterTestbed tb = make_raster_testbed(3, 21, W, H, 2);
     auto cpu = make_cpu_rasterizer();
     auto vk = vulkan_rasterizer();
@@ -372,6 +373,34 @@ TEST(RasterEdgeCases, LargeBatchIsSplitAndBinsGrow) {
   const RasterResult g = vk2->render({item_at(0, 64, 64)}, big, so);
   EXPECT_GE(g.bin_regrows, 1u);
   expect_parity(g, cpu->render({item_at(0, 64, 64)}, big, so));
+}
+
+TEST(RasterEdgeCases, TooManyFacesOnOneTileIsRefusedOnVulkan) {
+  // 30001 small triangles all over one pixel: the CPU path renders it, the Vulkan path
+  // (whose lanes loop over a tile's faces, see raster_vk.cpp) refuses it clearly.
+  const uint32_t N = 30001;
+  std::vector<std::array<uint32_t, 3>> tris;
+  std::vector<float> v;
+  for (uint32_t f = 0; f < N; ++f) {
+    tris.push_back({3 * f, 3 * f + 1, 3 * f + 2});
+    push_pixel_vertex(v, 0.2, 0.2, 1, 1);
+    push_pixel_vertex(v, 0.8, 0.3, 1, 1);
+    push_pixel_vertex(v, 0.4, 0.9, 1, 1);
+  }
+  auto scene = one_model_scene(1, 1, 3 * N, tris);
+  scene->masks.push_back({1.0f});
+  auto cpu = make_cpu_rasterizer();
+  cpu->set_scene(scene);
+  EXPECT_TRUE(std::isfinite(cpu->render({item_at(0, 1, 1)}, v, {}).energy[0]));
+  auto vk = vulkan_rasterizer();
+  vk->set_scene(scene);
+  try {
+    vk->render({item_at(0, 1, 1)}, v, {});
+    FAIL() << "accepted";
+  } catch (const Error& e) {
+    EXPECT_EQ(e.kind(), ErrorKind::BadInput);
+    EXPECT_NE(std::string(e.what()).find("faces fall on one 16x16 tile"), std::string::npos);
+  }
 }
 
 TEST(RasterDeterminism, BitIdenticalRuns) {

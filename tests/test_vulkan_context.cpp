@@ -363,15 +363,15 @@ TEST_F(VulkanContextTest, TimestampsIncrease) {
   recorder.fill_zero(a);
   constexpr int kStamps = 150;  // more than one query pool
   for (int i = 0; i < kStamps; ++i) {
-    recorder.timestamp("t" + std::to_string(i));
+    recorder.timestamp(std::to_string(i));  // labels "0", "1", ...
     recorder.dispatch(fill_pipeline(), {{i % 2 ? &b : &a}, {i % 2 ? &a : &b}}, &push, kFillPush,
                       groups_for(n));
   }
   recorder.submit_and_wait();
   const auto timings = recorder.timings();
   ASSERT_EQ(timings.size(), static_cast<size_t>(kStamps));
-  EXPECT_EQ(timings.front().first, "t0");
-  EXPECT_EQ(timings.back().first, "t" + std::to_string(kStamps - 1));
+  EXPECT_EQ(timings.front().first, "0");
+  EXPECT_EQ(timings.back().first, std::to_string(kStamps - 1));
   EXPECT_EQ(timings.front().second, 0.0);
   for (size_t i = 1; i < timings.size(); ++i)
     EXPECT_GE(timings[i].second, timings[i - 1].second) << i;

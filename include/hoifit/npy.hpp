@@ -3,8 +3,8 @@
 // Reading accepts the dtypes bool, uint8, int32, int64, float32 and float64 in either byte
 // order and either memory order; the result is always native-endian and C-ordered. Anything
 // else (bad magic, a header that is not exactly numpy's dict literal, an unknown dtype,
-// truncated or trailing data, a bool byte other than 0/1) throws Error (BadInput) with the
-// message "<name>: <problem>".
+// truncated or trailing data, a bool byte other than 0/1, a header over 64 KiB, more than
+// 64 dimensions) throws Error (BadInput) with the message "<name>: <problem>".
 //
 // Writing produces format 1.0, little endian, C order, with the header padded to a multiple
 // of 64 bytes: the same bytes numpy 1.24's np.save writes. The file is replaced atomically
@@ -39,10 +39,12 @@ struct NpyArray {
 
   std::size_t size() const;  // number of elements: the product of shape
 
-  // The elements converted to T, in C order. A conversion that would change a value throws
-  // Error (BadInput) naming `name` and the flat index: an integer or bool target needs an
-  // integral value in its range (bool: 0 or 1), a float32 target a value within float32's
-  // range (NaN and infinities pass through). Integer to floating point is always allowed.
+  // The elements converted to T, in C order (one memcpy when T is the stored type). A
+  // conversion that would change a value throws Error (BadInput) naming `name` and the flat
+  // index: an integer or bool target needs an integral value in its range (bool: 0 or 1),
+  // a float32 target a value within float32's range (NaN and infinities pass through).
+  // Integer to floating point is always allowed (int64 beyond 2^53 rounds). `bytes` not
+  // matching shape and dtype is Error (Internal).
   template <NpyElement T>
   std::vector<T> as() const;
 };
@@ -61,7 +63,9 @@ void expect_shape(const NpyArray& arr, const std::vector<std::int64_t>& expected
 void require_finite(const NpyArray& arr, std::string_view name);
 
 // Writes the product-of-shape elements at `data` (C order) as a .npy file. `data` may be
-// null when the shape has a zero extent.
+// null when the shape has a zero extent. More than 64 dimensions, an element count that
+// overflows, or null data for a non-empty shape is Error (Internal); failing to write is
+// write_file_atomic's Error.
 void write_npy(const std::filesystem::path& path, const std::vector<std::size_t>& shape,
                const bool* data);
 void write_npy(const std::filesystem::path& path, const std::vector<std::size_t>& shape,

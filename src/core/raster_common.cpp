@@ -12,8 +12,9 @@ RasterConstants raster_constants(uint32_t width, uint32_t height, float sigma) {
   c.blur2 = static_cast<float>(static_cast<double>(sigma) * std::log(1.0 / 1e-4 - 1.0));
   double half = 0.5 * std::min(width, height);
   c.ndc_scale2 = static_cast<float>(1.0 / (half * half));
-  // +1 pixel: the boxes only cull; the exact d <= blur2 test decides.
-  c.blur_pixels = static_cast<float>(std::sqrt(static_cast<double>(c.blur2)) * half + 1.0);
+  // The boxes only cull (the exact d <= blur2 test decides); the margin covers float
+  // rounding of pixel coordinates up to the 16384-pixel limit (ulp 0.002).
+  c.blur_pixels = static_cast<float>(std::sqrt(static_cast<double>(c.blur2)) * half + 0.02);
   return c;
 }
 

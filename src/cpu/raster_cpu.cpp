@@ -20,7 +20,9 @@ using kernels::abi::TILE;
 // Overload sets over float and double of the shared kernels.
 using kernels::d::covers;
 using kernels::d::face_pixel_rect;
+using kernels::d::face_geom;
 using kernels::d::face_takes_part;
+using kernels::d::nearest_edge;
 using kernels::d::perspective_depth;
 using kernels::d::pixel_loss;
 using kernels::d::project_point;
@@ -30,7 +32,9 @@ using kernels::d::signed_distance2_grad;
 using kernels::d::soft_probability;
 using kernels::f::covers;
 using kernels::f::face_pixel_rect;
+using kernels::f::face_geom;
 using kernels::f::face_takes_part;
+using kernels::f::nearest_edge;
 using kernels::f::perspective_depth;
 using kernels::f::pixel_loss;
 using kernels::f::project_point;
@@ -53,8 +57,19 @@ uint32_t loss_code(LossKind loss) {
 }
 
 template <class R>
+struct GeomOf;
+template <>
+struct GeomOf<float> {
+  using type = kernels::f::FaceGeom;
+};
+template <>
+struct GeomOf<double> {
+  using type = kernels::d::FaceGeom;
+};
+
+template <class R>
 struct Face {
-  glm::vec<2, R> p0, p1, p2;
+  typename GeomOf<R>::type geom;  // vertices in pixels and per-face distance constants
   glm::ivec2 rmin, rmax;
 };
 
@@ -122,9 +137,7 @@ struct SoftRasterCpu<R>::Impl {
       const auto& tri = model.triangles[f];
       const V3 q0 = w.projected[tri[0]], q1 = w.projected[tri[1]], q2 = w.projected[tri[2]];
       Face<R>& fc = w.faces[f];
-      fc.p0 = V2(q0.x, q0.y);
-      fc.p1 = V2(q1.x, q1.y);
-      fc.p2 = V2(q2.x, q2.y);
+      fc.geom = face_geom(V2(q0.x, q0.y), V2(q1.x, q1.y), V2(q2.x, q2.y));
       if (!w.finite) {
         fc.rmin = glm::ivec2(0);
         fc.rmax = glm::ivec2(-1);
@@ -173,23 +186,27 @@ struct SoftRasterCpu<R>::Impl {
     R T[kTilePixels];
     R g[kTilePixels];
     std::fill(T, T + kTilePixels, R(1));
+    std::fill(g, g + kTilePixels, R(0));
     const uint32_t b0 = w.tile_start[tile], b1 = w.tile_start[tile + 1];
     uint64_t pairs = 0;
     for (uint32_t s = b0; s < b1; ++s) {
       const Face<R>& fc = w.faces[w.bin[s]];
       const int xa = std::max(x0, fc.rmin.x), xb = std::min(x1, fc.rmax.x);
       const int ya = std::max(y0, fc.rmin.y), yb = std::min(y1, fc.rmax.y);
-      for (int y = ya; y <= yb; ++y)
+      if (xa > xb || ya > yb) continue;
+      pairs += uint64_t(xb - xa + 1) * (yb - ya + 1);
+      // Scalar: only the pairs within the blur radius pay for the exp.
+      for (int y = ya; y <= yb; ++y) {
+        R* row = T + (y - y0) * TILE - x0;
+        const R py = R(y) + R(0.5);
         for (int x = xa; x <= xb; ++x) {
-          const V2 p(R(x) + R(0.5), R(y) + R(0.5));
-          const R d = signed_distance2(p, fc.p0, fc.p1, fc.p2) * ndc_scale2;
-          if (d <= blur2) {
-            R D, Dc;
-            soft_probability(d, inv_sigma, D, Dc);
-            T[(y - y0) * TILE + (x - x0)] *= Dc;
-          }
+          const R d = signed_distance2(V2(R(x) + R(0.5), py), fc.geom) * ndc_scale2;
+          if (d > blur2) continue;
+          R D, Dc;
+          soft_probability(d, inv_sigma, D, Dc);
+          row[x] *= Dc;
         }
-      if (xa <= xb && ya <= yb) pairs += uint64_t(xb - xa + 1) * (yb - ya + 1);
+      }
     }
     const float* mask = loss != kernels::abi::LOSS_NONE ? scene->masks[it.mask].data() : nullptr;
     const R scale = R(it.weight) / (R(scene->width) * R(scene->height));
@@ -199,7 +216,6 @@ struct SoftRasterCpu<R>::Impl {
       for (int x = x0; x <= x1; ++x) {
         const int k = (y - y0) * TILE + (x - x0);
         const R S = R(1) - T[k];
-        g[k] = R(0);
         if (mask) {
           R dloss;
           energy += pixel_loss(S, R(mask[size_t(y) * scene->width + x]), loss, dloss);
@@ -213,29 +229,33 @@ struct SoftRasterCpu<R>::Impl {
     if (!o.gradients || !mask) return;
     for (uint32_t s = b0; s < b1; ++s) {
       const Face<R>& fc = w.faces[w.bin[s]];
-      V2 g0(0), g1(0), g2(0);
-      if (any_gradient) {
-        const int xa = std::max(x0, fc.rmin.x), xb = std::min(x1, fc.rmax.x);
-        const int ya = std::max(y0, fc.rmin.y), yb = std::min(y1, fc.rmax.y);
-        for (int y = ya; y <= yb; ++y)
-          for (int x = xa; x <= xb; ++x) {
-            const R gp = g[(y - y0) * TILE + (x - x0)];
-            if (gp == R(0)) continue;
-            const V2 p(R(x) + R(0.5), R(y) + R(0.5));
-            const R d = signed_distance2(p, fc.p0, fc.p1, fc.p2) * ndc_scale2;
-            if (d > blur2) continue;
+      R g0x = 0, g0y = 0, g1x = 0, g1y = 0, g2x = 0, g2y = 0;
+      const int xa = std::max(x0, fc.rmin.x), xb = std::min(x1, fc.rmax.x);
+      const int ya = std::max(y0, fc.rmin.y), yb = std::min(y1, fc.rmax.y);
+      if (any_gradient)
+        for (int y = ya; y <= yb; ++y) {
+          const R* grow = g + (y - y0) * TILE;
+          const R py = R(y) + R(0.5);
+#pragma omp simd reduction(+ : g0x, g0y, g1x, g1y, g2x, g2y)
+          for (int i = 0; i < TILE; ++i) {
+            const int x = x0 + i;
+            const V2 p(R(x) + R(0.5), py);
+            const auto hit = nearest_edge(p, fc.geom);
+            const R d = signed_distance2(hit) * ndc_scale2;
             R D, Dc;
             soft_probability(d, inv_sigma, D, Dc);
-            // dS/dd = -D T / sigma; gp already holds dE/dS * T.
-            signed_distance2_grad(p, fc.p0, fc.p1, fc.p2, -gp * D * inv_sigma * ndc_scale2, g0,
-                                  g1, g2);
+            // dS/dd = -D T / sigma; grow holds dE/dS * T (zero for inactive pixels).
+            const bool use = x >= xa && x <= xb && d <= blur2;
+            V2 a0(0), a1(0), a2(0);
+            signed_distance2_grad(p, fc.geom, hit,
+                                  use ? -grow[i] * D * inv_sigma * ndc_scale2 : R(0), a0, a1, a2);
+            g0x += a0.x, g0y += a0.y, g1x += a1.x, g1y += a1.y, g2x += a2.x, g2y += a2.y;
           }
-      }
+        }
       R* out = &w.slot_grad[size_t(s) * 6];
-      out[0] = g0.x, out[1] = g0.y, out[2] = g1.x, out[3] = g1.y, out[4] = g2.x, out[5] = g2.y;
+      out[0] = g0x, out[1] = g0y, out[2] = g1x, out[3] = g1y, out[4] = g2x, out[5] = g2y;
     }
   }
-
   // Stage C.
   void finish_item(const RasterItem& it, const R* vertices, Work<R>& w, const RasterOptions& o,
                    bool has_loss, R& energy, R* grad) {
@@ -369,7 +389,7 @@ SoftOutput<R> SoftRasterCpu<R>::render_brute_force(const std::vector<RasterItem>
         for (size_t f = 0; f < valid.size(); ++f) {
           if (!valid[f]) continue;
           const auto& t = model.triangles[f];
-          const R d = signed_distance2(p, V2(q[t[0]]), V2(q[t[1]]), V2(q[t[2]])) * m.ndc_scale2;
+          const R d = signed_distance2(p, face_geom(V2(q[t[0]]), V2(q[t[1]]), V2(q[t[2]]))) * m.ndc_scale2;
           if (d > m.blur2) continue;
           R D, Dc;
           soft_probability(d, inv_sigma, D, Dc);
@@ -385,12 +405,13 @@ SoftOutput<R> SoftRasterCpu<R>::render_brute_force(const std::vector<RasterItem>
         for (size_t f = 0; f < valid.size(); ++f) {
           if (!valid[f]) continue;
           const auto& t = model.triangles[f];
-          const V2 a(q[t[0]]), b(q[t[1]]), c(q[t[2]]);
-          const R d = signed_distance2(p, a, b, c) * m.ndc_scale2;
+          const auto geom = face_geom(V2(q[t[0]]), V2(q[t[1]]), V2(q[t[2]]));
+          const auto hit = nearest_edge(p, geom);
+          const R d = signed_distance2(hit) * m.ndc_scale2;
           if (d > m.blur2) continue;
           R D, Dc;
           soft_probability(d, inv_sigma, D, Dc);
-          signed_distance2_grad(p, a, b, c, -gp * D * inv_sigma * m.ndc_scale2, vgrad[t[0]],
+          signed_distance2_grad(p, geom, hit, -gp * D * inv_sigma * m.ndc_scale2, vgrad[t[0]],
                                 vgrad[t[1]], vgrad[t[2]]);
         }
       }
@@ -440,9 +461,9 @@ HardResult SoftRasterCpu<R>::render_hard(const std::vector<RasterItem>& items, c
           for (uint32_t s = w.tile_start[tile]; s < w.tile_start[tile + 1]; ++s) {
             const uint32_t f = w.bin[s];
             const Face<R>& fc = w.faces[f];
-            if (!covers(p, fc.p0, fc.p1, fc.p2)) continue;
+            if (!covers(p, fc.geom.v0, fc.geom.v1, fc.geom.v2)) continue;
             const auto& t = model.triangles[f];
-            const R z = perspective_depth(p, fc.p0, fc.p1, fc.p2, w.projected[t[0]].z,
+            const R z = perspective_depth(p, fc.geom.v0, fc.geom.v1, fc.geom.v2, w.projected[t[0]].z,
                                           w.projected[t[1]].z, w.projected[t[2]].z);
             if (z < best) best = z, best_face = int32_t(f);
           }

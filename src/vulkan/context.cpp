@@ -330,6 +330,10 @@ Candidate describe(VkPhysicalDevice handle, uint32_t index, uint32_t instance_ap
   std::copy_n(limits.maxComputeWorkGroupSize, 3, info.max_workgroup_size.begin());
   info.max_push_constants = limits.maxPushConstantsSize;
   info.subgroup_size = subgroup.subgroupSize;
+  info.subgroup_compute_arithmetic =
+      (subgroup.supportedStages & VK_SHADER_STAGE_COMPUTE_BIT) &&
+      (subgroup.supportedOperations & VK_SUBGROUP_FEATURE_ARITHMETIC_BIT) &&
+      (subgroup.supportedOperations & VK_SUBGROUP_FEATURE_BASIC_BIT);
   info.max_bound_descriptor_sets = limits.maxBoundDescriptorSets;
   info.max_storage_buffers_per_stage = limits.maxPerStageDescriptorStorageBuffers;
 

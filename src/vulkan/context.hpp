@@ -31,6 +31,7 @@ struct DeviceInfo {
   std::array<uint32_t, 3> max_workgroup_size{};
   uint32_t max_push_constants = 0;
   uint32_t subgroup_size = 0;
+  bool subgroup_compute_arithmetic = false;  // basic + arithmetic subgroup ops in compute
   uint32_t max_bound_descriptor_sets = 0;
   uint32_t max_storage_buffers_per_stage = 0;
   double timestamp_period_ns = 0;  // 0 when the compute queue has no timestamps

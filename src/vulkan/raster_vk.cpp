@@ -1,9 +1,12 @@
 // The Vulkan backend of the soft silhouette renderer. One submission evaluates a sub-batch
 // of items through eight dispatches (shaders/*.comp; math in kernels/):
-//   face_setup   (chunk, item)      FaceData per face, union tile rect per CHUNK faces
-//   bin_count    (tx, ty, item)     faces per tile
-//   bin_scan     (item)             tile offsets; the item's bin need -> host
-//   bin_fill     (tx, ty, item)     ascending face ids per tile
+//   face_setup   (face, item)       FaceData per face
+//   bin_count    (item; 32 lanes)   per face segment: faces per tile
+//   bin_scan     (item)             tile counts and offsets, segment cursors; need -> host
+//   bin_fill     (item; 32 lanes)   ascending face ids per tile
+// (Binning is serial per segment of faces: deterministic order without atomics or sorting.
+// It also keeps every invocation's loop iterations far below lavapipe's cap of 65535 loop
+// iterations per invocation, past which llvmpipe silently leaves loops.)
 //   raster_soft  (tx, ty, item)     forward, loss, backward into one slot per bin entry
 //   face_reduce  (face, item)       per-face gradient: its slots in tile order
 //   vertex_grad  (vertex, item)     per-vertex gradient through the projection
@@ -15,6 +18,8 @@
 // reads back energies and vertex gradients (and silhouettes only when asked).
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
+#include <cstdlib>
 #include <cstring>
 #include <limits>
 #include <memory>
@@ -32,6 +37,7 @@ using vk::Buffer;
 using vk::Memory;
 
 constexpr uint64_t kScratchBudget = 768ull << 20;  // all per-item scratch of a submission
+constexpr uint32_t kMaxFacesPerTile = 30000;       // see bins_fit()
 
 uint32_t ceil_div(uint64_t a, uint64_t b) { return uint32_t((a + b - 1) / b); }
 
@@ -41,7 +47,16 @@ class VulkanRasterizer final : public Rasterizer {
     vk::ContextOptions options;
     options.device = device;
     ctx_ = vk::Context::create(options);
+    const vk::DeviceInfo& info = ctx_->info();
+    // raster_soft adds within subgroups and keeps up to 8 subgroups' partial sums.
+    if (!info.subgroup_compute_arithmetic || info.subgroup_size < 4)
+      throw Error(ErrorKind::NoDevice,
+                  "renderer: " + info.name +
+                      " lacks subgroup arithmetic in compute shaders (subgroup size " +
+                      std::to_string(info.subgroup_size) + "); use --backend cpu");
     rec_ = std::make_unique<vk::Recorder>(ctx_);
+    const char* profile = std::getenv("HOIFIT_PROFILE");
+    profile_ = profile && std::string(profile) == "1";
   }
 
   std::string name() const override { return "vulkan (" + ctx_->info().name + ")"; }
@@ -159,7 +174,6 @@ class VulkanRasterizer final : public Rasterizer {
   uint32_t tiles() const { return tiles_x() * tiles_y(); }
   uint32_t tiles_x() const { return ceil_div(scene_->width, abi::TILE); }
   uint32_t tiles_y() const { return ceil_div(scene_->height, abi::TILE); }
-  uint32_t chunks() const { return ceil_div(face_stride_, abi::CHUNK); }
 
   // Largest binding per item, in bytes, for the current bin capacity.
   struct PerItem {
@@ -170,8 +184,8 @@ class VulkanRasterizer final : public Rasterizer {
     const uint64_t pixels = uint64_t(scene_->width) * scene_->height;
     const uint64_t sizes[] = {
         uint64_t(face_stride_) * sizeof(abi::FaceData),  // faces
-        uint64_t(chunks()) * 16,                          // chunk rects
         uint64_t(tiles()) * 8,                            // tile info
+        uint64_t(tiles()) * abi::BIN_SEGMENTS * 4,        // segment counts
         uint64_t(tiles()) * 8,                            // tile results
         uint64_t(bin_capacity_) * 4,                      // bins
         hard ? 0 : uint64_t(bin_capacity_) * 24,          // slot gradients
@@ -255,11 +269,11 @@ class VulkanRasterizer final : public Rasterizer {
   void ensure_scratch(uint32_t n, bool silhouette, bool hard) {
     const uint64_t pixels = uint64_t(scene_->width) * scene_->height;
     ensure(face_data_, uint64_t(n) * face_stride_ * sizeof(abi::FaceData), Memory::Device);
-    ensure(chunk_rects_, uint64_t(n) * chunks() * 16, Memory::Device);
     ensure(tile_info_, uint64_t(n) * tiles() * 8, Memory::Device);
     ensure(tile_result_, uint64_t(n) * tiles() * 8, Memory::Device);
     ensure(bins_, uint64_t(n) * bin_capacity_ * 4, Memory::Device);
-    ensure(bin_need_, uint64_t(n) * 4, Memory::Readback);
+    ensure(seg_counts_, uint64_t(n) * tiles() * abi::BIN_SEGMENTS * 4, Memory::Device);
+    ensure(bin_status_, uint64_t(n) * 8, Memory::Readback);
     if (!hard) {
       ensure(slot_grad_, uint64_t(n) * bin_capacity_ * 24, Memory::Device);
       ensure(face_grad_, uint64_t(n) * face_stride_ * 24, Memory::Device);
@@ -278,27 +292,48 @@ class VulkanRasterizer final : public Rasterizer {
   // overflowed (after growing the capacity for the redo).
   void record_binning(const abi::RasterParams& p, uint32_t n) {
     const uint32_t push = sizeof(abi::RasterParams);
-    rec_->dispatch(ctx_->pipeline("face_setup", 6, push),
+    rec_->dispatch(ctx_->pipeline("face_setup", 5, push),
                    Ranges{whole(items_), whole(models_), whole(faces_), whole(vertices_),
-                          whole(face_data_), whole(chunk_rects_)},
-                   &p, push, chunks(), n);
-    rec_->dispatch(ctx_->pipeline("bin_count", 5, push),
-                   Ranges{whole(items_), whole(models_), whole(face_data_), whole(chunk_rects_),
-                          whole(tile_info_)},
-                   &p, push, tiles_x(), tiles_y(), n);
-    rec_->dispatch(ctx_->pipeline("bin_scan", 2, push), Ranges{whole(tile_info_), whole(bin_need_)},
+                          whole(face_data_)},
+                   &p, push, ceil_div(face_stride_, 64), n);
+    rec_->timestamp("face_setup");
+    rec_->dispatch(ctx_->pipeline("bin_count", 4, push),
+                   Ranges{whole(items_), whole(models_), whole(face_data_), whole(seg_counts_)},
                    &p, push, n);
+    rec_->dispatch(ctx_->pipeline("bin_scan", 3, push),
+                   Ranges{whole(seg_counts_), whole(tile_info_), whole(bin_status_)}, &p, push, n);
     rec_->dispatch(ctx_->pipeline("bin_fill", 6, push),
-                   Ranges{whole(items_), whole(models_), whole(face_data_), whole(chunk_rects_),
-                          whole(tile_info_), whole(bins_)},
-                   &p, push, tiles_x(), tiles_y(), n);
+                   Ranges{whole(items_), whole(models_), whole(face_data_), whole(seg_counts_),
+                          whole(bin_status_), whole(bins_)},
+                   &p, push, n);
+    rec_->timestamp("binning");
+  }
+
+  // HOIFIT_PROFILE=1: per-stage GPU times of each submission on stderr.
+  void print_timings(uint32_t n) const {
+    const auto t = rec_->timings();
+    std::fprintf(stderr, "[hoifit profile] %u items:", n);
+    for (size_t i = 1; i < t.size(); ++i)
+      std::fprintf(stderr, " %s %.3f ms", t[i].first.c_str(), t[i].second - t[i - 1].second);
+    std::fprintf(stderr, "\n");
   }
 
   // After a submission: true when every item's bins fit; else grows the capacity.
   bool bins_fit(uint32_t n, RasterResult* stats) {
-    uint32_t need = 0;
-    const uint32_t* needs = bin_need_.data<uint32_t>();
-    for (uint32_t i = 0; i < n; ++i) need = std::max(need, needs[i]);
+    uint32_t need = 0, largest_tile = 0;
+    const uint32_t* status = bin_status_.data<uint32_t>();
+    for (uint32_t i = 0; i < n; ++i) {
+      need = std::max(need, status[2 * i]);
+      largest_tile = std::max(largest_tile, status[2 * i + 1]);
+    }
+    // A lane of raster_soft loops over its tile's faces: keep it clear of llvmpipe's
+    // per-invocation loop cap (see above) rather than return wrong results.
+    if (largest_tile > kMaxFacesPerTile)
+      throw Error(ErrorKind::BadInput,
+                  "renderer: " + std::to_string(largest_tile) +
+                      " faces fall on one 16x16 tile, more than the Vulkan path handles (" +
+                      std::to_string(kMaxFacesPerTile) +
+                      "); use a larger mask, a simpler mesh or --backend cpu");
     if (need <= bin_capacity_) return true;
     bin_capacity_ = need + need / 4 + 256;
     if (stats) ++stats->bin_regrows;
@@ -321,12 +356,14 @@ class VulkanRasterizer final : public Rasterizer {
       const abi::RasterParams p = params(o, n, first);
       const uint32_t push = sizeof(abi::RasterParams);
       rec_->begin();
+      rec_->timestamp("start");
       record_binning(p, n);
       rec_->dispatch(ctx_->pipeline("raster_soft", 8, push),
                      Ranges{whole(items_), whole(masks_), whole(face_data_), whole(tile_info_),
                             whole(bins_), whole(slot_grad_), whole(tile_result_),
                             whole(silhouette_)},
                      &p, push, tiles_x(), tiles_y(), n);
+      rec_->timestamp("raster_soft");
       if (backward) {
         rec_->dispatch(ctx_->pipeline("face_reduce", 8, push),
                        Ranges{whole(items_), whole(models_), whole(face_data_), whole(tile_info_),
@@ -337,11 +374,14 @@ class VulkanRasterizer final : public Rasterizer {
                        Ranges{whole(items_), whole(models_), whole(adjacency_), whole(vertices_),
                               whole(face_grad_), whole(grad_out_)},
                        &p, push, ceil_div(vertex_stride_, 64), n);
+        rec_->timestamp("face_reduce+vertex_grad");
       }
       rec_->dispatch(ctx_->pipeline("item_energy", 3, push),
                      Ranges{whole(items_), whole(tile_result_), whole(energy_)}, &p, push, n);
+      rec_->timestamp("item_energy");
       rec_->submit_and_wait();
       ++out.submissions;
+      if (profile_) print_timings(n);
       if (bins_fit(n, &out)) break;
     }
     const float* energy = energy_.data<float>();
@@ -411,13 +451,14 @@ class VulkanRasterizer final : public Rasterizer {
   uint32_t face_stride_ = 1;
   uint32_t vertex_stride_ = 1;
   uint32_t bin_capacity_ = 4096;
+  bool profile_ = false;
   // Scene data (device memory).
   Buffer models_, faces_, adjacency_, masks_;
   // Per call.
   Buffer items_, vertices_;
   // Scratch and results.
-  Buffer face_data_, chunk_rects_, tile_info_, tile_result_, bins_, slot_grad_, face_grad_;
-  Buffer bin_need_, grad_out_, energy_, silhouette_, hard_out_;
+  Buffer face_data_, tile_info_, tile_result_, bins_, slot_grad_, face_grad_;
+  Buffer seg_counts_, bin_status_, grad_out_, energy_, silhouette_, hard_out_;
 };
 
 }  // namespace
