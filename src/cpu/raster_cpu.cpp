@@ -22,6 +22,7 @@ using kernels::d::covers;
 using kernels::d::face_pixel_rect;
 using kernels::d::face_geom;
 using kernels::d::face_takes_part;
+using kernels::d::locate;
 using kernels::d::nearest_edge;
 using kernels::d::perspective_depth;
 using kernels::d::pixel_loss;
@@ -34,6 +35,7 @@ using kernels::f::covers;
 using kernels::f::face_pixel_rect;
 using kernels::f::face_geom;
 using kernels::f::face_takes_part;
+using kernels::f::locate;
 using kernels::f::nearest_edge;
 using kernels::f::perspective_depth;
 using kernels::f::pixel_loss;
@@ -65,6 +67,17 @@ struct GeomOf<float> {
 template <>
 struct GeomOf<double> {
   using type = kernels::d::FaceGeom;
+};
+
+template <class R>
+struct HitOf;
+template <>
+struct HitOf<float> {
+  using type = kernels::f::EdgeHit;
+};
+template <>
+struct HitOf<double> {
+  using type = kernels::d::EdgeHit;
 };
 
 template <class R>
@@ -200,7 +213,9 @@ struct SoftRasterCpu<R>::Impl {
         R* row = T + (y - y0) * TILE - x0;
         const R py = R(y) + R(0.5);
         for (int x = xa; x <= xb; ++x) {
-          const R d = signed_distance2(V2(R(x) + R(0.5), py), fc.geom) * ndc_scale2;
+          typename HitOf<R>::type hit;
+          if (!locate(V2(R(x) + R(0.5), py), fc.geom, blur_pixels, hit)) continue;
+          const R d = signed_distance2(hit) * ndc_scale2;
           if (d > blur2) continue;
           R D, Dc;
           soft_probability(d, inv_sigma, D, Dc);
