@@ -30,6 +30,8 @@ find_package(nlohmann_json 3 REQUIRED)
 find_path(OIIO_INCLUDE_DIR OpenImageIO/imageio.h REQUIRED)
 find_library(OIIO_LIBRARY OpenImageIO REQUIRED)
 find_library(OIIO_UTIL_LIBRARY OpenImageIO_Util REQUIRED)
+find_package(tinyxml2 CONFIG REQUIRED)       # URDF parsing (import-partnet)
+find_package(meshoptimizer CONFIG REQUIRED)  # per-part simplification (import-partnet)
 find_program(GLSLANG_VALIDATOR glslangValidator REQUIRED)
 
 # ---------------------------------------------------------------------------
@@ -96,7 +98,8 @@ add_library(hoifit_lib STATIC ${HOIFIT_LIB_SOURCES} ${EMBED_SOURCES} ${REGISTRY}
 target_include_directories(hoifit_lib PUBLIC ${CMAKE_SOURCE_DIR}/include ${CMAKE_SOURCE_DIR}/src
                                               ${CMAKE_SOURCE_DIR})
 target_link_libraries(hoifit_lib PUBLIC Vulkan::Vulkan Threads::Threads nlohmann_json::nlohmann_json
-                                        ${OIIO_LIBRARY} ${OIIO_UTIL_LIBRARY})
+                                        ${OIIO_LIBRARY} ${OIIO_UTIL_LIBRARY} tinyxml2::tinyxml2
+                                        meshoptimizer::meshoptimizer)
 target_include_directories(hoifit_lib SYSTEM PUBLIC ${OIIO_INCLUDE_DIR})
 target_compile_definitions(hoifit_lib PUBLIC GLM_FORCE_XYZW_ONLY GLM_ENABLE_EXPERIMENTAL)
 # The CPU backend's inner loops: let gcc vectorise (no trapping math; exact exp kept).

@@ -593,7 +593,24 @@ std::string format_devices(const std::vector<DeviceInfo>& devices) {
       line += row[i] + std::string(widths[i] - row[i].size() + 2, ' ');
     out << line.substr(0, line.find_last_not_of(' ') + 1) << '\n';
   }
-  out << "* = the device hoifit uses (choose another with HOIFIT_DEVICE=<#>)\n";
+  out << "* = the device hoifit uses (choose another with --device <#> or HOIFIT_DEVICE=<#>)\n";
+  // The limits hoifit sizes its work by.
+  out << "\nlimits used:\n";
+  for (const DeviceInfo& d : devices) {
+    char line[512];
+    std::snprintf(line, sizeof line,
+                  "  #%u: storage buffer range %llu MiB, max allocation %llu MiB, shared memory "
+                  "%u KiB, subgroup %u%s, workgroup %u invocations, groups %u x %u x %u, push "
+                  "constants %u B, timestamps %s\n",
+                  d.index, static_cast<unsigned long long>(d.max_storage_buffer_range >> 20),
+                  static_cast<unsigned long long>(d.max_memory_allocation_size >> 20),
+                  d.max_shared_memory / 1024, d.subgroup_size,
+                  d.subgroup_compute_arithmetic ? " (arithmetic)" : " (no arithmetic)",
+                  d.max_workgroup_invocations, d.max_workgroup_count[0], d.max_workgroup_count[1],
+                  d.max_workgroup_count[2], d.max_push_constants,
+                  d.timestamp_period_ns > 0 ? "yes" : "no");
+    out << line;
+  }
   return out.str();
 }
 
