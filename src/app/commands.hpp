@@ -8,5 +8,7 @@ namespace hoifit::app {
 int cmd_devices(const std::vector<std::string>& args);
 int cmd_silhouette(const std::vector<std::string>& args);
 int cmd_bench(const std::vector<std::string>& args);
+int cmd_inspect(const std::vector<std::string>& args);         // src/app/cmd_inspect.cpp
+int cmd_import_partnet(const std::vector<std::string>& args);  // src/app/cmd_import_partnet.cpp
 
 }  // namespace hoifit::app
