@@ -17,6 +17,8 @@ commands:
   devices                      list Vulkan devices and the one hoifit would use
   silhouette --mesh M.obj ...  render one mesh's soft silhouette (and dE/dV against a target)
   inspect VIDEO_DIR [--cad D]  what a D3D-HOI video folder holds, and every problem in it
+  import-partnet SRC --category C --out CAD_ROOT
+                               convert a raw PartNet-Mobility model to the processed layout
   bench raster                 renderer throughput, CPU and Vulkan
 
 Run `hoifit <command> --help` for its options.
@@ -37,6 +39,7 @@ int main(int argc, char** argv) {
     if (command == "silhouette") return hoifit::app::cmd_silhouette(args);
     if (command == "bench") return hoifit::app::cmd_bench(args);
     if (command == "inspect") return hoifit::app::cmd_inspect(args);
+    if (command == "import-partnet") return hoifit::app::cmd_import_partnet(args);
     if (command == "--version") {
       std::puts("hoifit 0.1.0");
       return 0;
