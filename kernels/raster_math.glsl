@@ -26,44 +26,26 @@ KERNEL real edge_function(real2 a, real2 b, real2 p) {
 }
 
 // The per-face constants of the distance computation, set up once per face (face_geom) and
-// used for every pixel: the 2D vertices; for each edge i of (v0,v1), (v1,v2), (v2,v0) the
-// line h_i(p) = nx[i] p.x + ny[i] p.y + c[i], the signed distance from p to the edge's line
-// in pixels, positive outside the face whatever its winding; and 1/|edge|^2.
+// used for every pixel: the 2D vertices, 1/|edge|^2 of the edges (v0,v1), (v1,v2), (v2,v0)
+// (0 for a zero-length edge) and the sign of the face's signed area.
 struct FaceGeom {
   real2 v0;
   real2 v1;
   real2 v2;
-  real3 nx;
-  real3 ny;
-  real3 c;
   real3 inv_len2;
+  real orient;
 };
 
 KERNEL real inverse_or_zero(real x) { return x > real(0) ? real(1) / x : real(0); }
-
-// Outward unit normal and offset of the line through a, b (orient: sign of the face area).
-KERNEL real3 edge_line(real2 a, real2 b, real orient) {
-  real2 e = b - a;
-  real inv = inverse_or_zero(sqrt(dot(e, e))) * orient;
-  real nx = -e.y * inv;
-  real ny = e.x * inv;
-  return real3(nx, ny, -(nx * a.x + ny * a.y));
-}
 
 KERNEL FaceGeom face_geom(real2 v0, real2 v1, real2 v2) {
   FaceGeom g;
   g.v0 = v0;
   g.v1 = v1;
   g.v2 = v2;
-  real orient = edge_function(v0, v1, v2) < real(0) ? real(-1) : real(1);
-  real3 l0 = edge_line(v0, v1, orient);
-  real3 l1 = edge_line(v1, v2, orient);
-  real3 l2 = edge_line(v2, v0, orient);
-  g.nx = real3(l0.x, l1.x, l2.x);
-  g.ny = real3(l0.y, l1.y, l2.y);
-  g.c = real3(l0.z, l1.z, l2.z);
   g.inv_len2 = real3(inverse_or_zero(dot(v1 - v0, v1 - v0)), inverse_or_zero(dot(v2 - v1, v2 - v1)),
                      inverse_or_zero(dot(v0 - v2, v0 - v2)));
+  g.orient = edge_function(v0, v1, v2) < real(0) ? real(-1) : real(1);
   return g;
 }
 
@@ -75,6 +57,13 @@ KERNEL real segment_distance2(real2 p, real2 a, real2 b, real inv_len2, OUT(real
   return dot(q, q);
 }
 
+// True when p lies strictly inside the face, whatever its winding.
+KERNEL bool strictly_inside(real2 p, FaceGeom g) {
+  return edge_function(g.v1, g.v2, p) * g.orient > real(0) &&
+         edge_function(g.v2, g.v0, p) * g.orient > real(0) &&
+         edge_function(g.v0, g.v1, p) * g.orient > real(0);
+}
+
 // Inside or on the boundary (hard coverage at pixel centres).
 KERNEL bool covers(real2 p, real2 v0, real2 v1, real2 v2) {
   real w0 = edge_function(v1, v2, p);
@@ -84,9 +73,9 @@ KERNEL bool covers(real2 p, real2 v0, real2 v1, real2 v2) {
          (w0 <= real(0) && w1 <= real(0) && w2 <= real(0));
 }
 
-// Where p is relative to a face: the squared distance (pixels^2) to its boundary, the
-// nearest edge (0 = (v0,v1), 1 = (v1,v2), 2 = (v2,v0); ties go to the lower number), the
-// parameter t of the nearest point on it, and whether p is strictly inside (every h_i < 0).
+// Where p is relative to a face: the squared distance (pixels^2) to its nearest edge,
+// which edge (0 = (v0,v1), 1 = (v1,v2), 2 = (v2,v0); ties go to the lower number), the
+// parameter t of the nearest point on it, and whether p is strictly inside.
 struct EdgeHit {
   real d;
   int edge;
@@ -94,49 +83,20 @@ struct EdgeHit {
   bool inside;
 };
 
-// Locates p relative to the face; returns false, leaving h unset, when p is farther than
-// `cull` pixels from the face's line on some edge's outer side (then it is also farther than
-// that from the face). Inside, the nearest boundary point is the foot of the perpendicular on
-// the nearest line, so d = (max_i h_i)^2; outside, d is the least squared distance to the
-// three segments.
-KERNEL bool locate(real2 p, FaceGeom g, real cull, OUT(EdgeHit) h) {
-  real h0 = g.nx.x * p.x + g.ny.x * p.y + g.c.x;
-  real h1 = g.nx.y * p.x + g.ny.y * p.y + g.c.y;
-  real h2 = g.nx.z * p.x + g.ny.z * p.y + g.c.z;
-  real hmax = max(h0, max(h1, h2));
-  if (!(hmax <= cull)) return false;
-  h.inside = hmax < real(0);
-  if (h.inside) {
-    h.edge = h0 >= h1 && h0 >= h2 ? 0 : (h1 >= h2 ? 1 : 2);
-    h.d = hmax * hmax;
-    real2 a = h.edge == 0 ? g.v0 : (h.edge == 1 ? g.v1 : g.v2);
-    real2 b = h.edge == 0 ? g.v1 : (h.edge == 1 ? g.v2 : g.v0);
-    real il = h.edge == 0 ? g.inv_len2.x : (h.edge == 1 ? g.inv_len2.y : g.inv_len2.z);
-    h.t = clamp(dot(p - a, b - a) * il, real(0), real(1));
-    return true;
-  }
+KERNEL EdgeHit nearest_edge(real2 p, FaceGeom g) {
   real t0;
   real t1;
   real t2;
   real d0 = segment_distance2(p, g.v0, g.v1, g.inv_len2.x, t0);
   real d1 = segment_distance2(p, g.v1, g.v2, g.inv_len2.y, t1);
   real d2 = segment_distance2(p, g.v2, g.v0, g.inv_len2.z, t2);
+  EdgeHit h;
   h.edge = 0;
   h.t = t0;
   h.d = d0;
   if (d1 < h.d) { h.d = d1; h.edge = 1; h.t = t1; }
   if (d2 < h.d) { h.d = d2; h.edge = 2; h.t = t2; }
-  return true;
-}
-
-// Without culling.
-KERNEL EdgeHit nearest_edge(real2 p, FaceGeom g) {
-  EdgeHit h;
-  h.d = real(0);
-  h.edge = 0;
-  h.t = real(0);
-  h.inside = false;
-  locate(p, g, real(3.0e38), h);
+  h.inside = strictly_inside(p, g);
   return h;
 }
 

@@ -8,8 +8,7 @@
 // The 32 lanes of a 16 x 16 tile each own one column of 8 pixels; lanes 8k..8k+7 cover an
 // 8 x 8 block, so a subgroup of 8 (lavapipe) skips a face that misses its block. The tile's
 // faces are staged 32 at a time in shared memory, with their distance constants
-// (kernels: face_geom). Pixels beyond an edge line by more than the blur radius are skipped
-// before any distance is computed (locate).
+// (kernels: face_geom).
 // Forward: each pixel multiplies (1 - D_j) over the tile's faces in face order
 // (signed_distance2, soft_probability); then the loss per pixel (pixel_loss) and the
 // tile's energy, summed in lane order.
@@ -34,10 +33,8 @@ const uint MAX_SUBGROUPS = 8u;  // the host requires a subgroup size >= 4
 shared vec2 s_v0[32];
 shared vec2 s_v1[32];
 shared vec2 s_v2[32];
-shared vec3 s_nx[32];
-shared vec3 s_ny[32];
-shared vec3 s_c[32];
 shared vec3 s_inv[32];
+shared float s_orient[32];
 shared ivec4 s_rect[32];
 shared float s_energy[32];
 shared uint s_active[32];
@@ -52,10 +49,8 @@ uint stage_faces(uint bin_base, uint count, uint start, uint item) {
     s_v0[lane] = g.v0;
     s_v1[lane] = g.v1;
     s_v2[lane] = g.v2;
-    s_nx[lane] = g.nx;
-    s_ny[lane] = g.ny;
-    s_c[lane] = g.c;
     s_inv[lane] = g.inv_len2;
+    s_orient[lane] = g.orient;
     s_rect[lane] = ivec4(fd.rect_min, fd.rect_max);
   }
   barrier();
@@ -67,10 +62,8 @@ FaceGeom staged(uint j) {
   g.v0 = s_v0[j];
   g.v1 = s_v1[j];
   g.v2 = s_v2[j];
-  g.nx = s_nx[j];
-  g.ny = s_ny[j];
-  g.c = s_c[j];
   g.inv_len2 = s_inv[j];
+  g.orient = s_orient[j];
   return g;
 }
 
@@ -108,13 +101,11 @@ void main() {
         int py = py0 + int(k);
         if (py < r.y || py > r.w) continue;  // uniform: the subgroup shares its rows
         vec2 p = vec2(float(px) + 0.5, float(py) + 0.5);
-        EdgeHit h;
-        if (!column || !locate(p, g, P.blur_pixels, h)) continue;
-        float d = signed_distance2(h) * P.ndc_scale2;
+        float d = signed_distance2(p, g) * P.ndc_scale2;
         float D;
         float Dc;
         soft_probability(d, P.inv_sigma, D, Dc);
-        T[k] *= d <= P.blur2 ? Dc : 1.0;
+        T[k] *= column && d <= P.blur2 ? Dc : 1.0;
       }
     }
     barrier();
@@ -171,13 +162,12 @@ void main() {
           int py = py0 + int(k);
           if (py < r.y || py > r.w) continue;  // uniform: the subgroup shares its rows
           vec2 p = vec2(float(px) + 0.5, float(py) + 0.5);
-          EdgeHit h;
-          if (!column || g[k] == 0.0 || !locate(p, geom, P.blur_pixels, h)) continue;
+          EdgeHit h = nearest_edge(p, geom);
           float d = signed_distance2(h) * P.ndc_scale2;
           float D;
           float Dc;
           soft_probability(d, P.inv_sigma, D, Dc);
-          bool use = d <= P.blur2;
+          bool use = column && d <= P.blur2;
           // dS/dd = -D T / sigma; g holds dE/dS * T (zero for inactive pixels).
           signed_distance2_grad(p, geom, h, use ? -g[k] * D * P.inv_sigma * P.ndc_scale2 : 0.0,
                                 a0, a1, a2);

@@ -74,6 +74,7 @@ struct RasterResult {
   // Work counters, for benchmarks: pixel-face pairs within the blur-expanded face boxes
   // evaluated forward (and again backward), bin regrows, submissions.
   uint64_t pairs = 0;
+  uint64_t pairs_within = 0;  // of the pairs, those within the blur radius (CPU backend only)
   uint32_t bin_regrows = 0;
   uint32_t submissions = 0;
 };

@@ -23,7 +23,8 @@ const char* kHelp = R"(usage: hoifit bench raster [--backend cpu|vulkan|both] [-
                           [--min-seconds 1] [--device N] [--json FILE]
 Forward + backward (energies and vertex gradients) of a closed 2520-triangle mesh covering
 about 35% of a 256x256 mask, B items per call. Prints frame evaluations per second and
-pixel-face pairs per second (pairs within the faces' blur-expanded boxes, counted forward).
+pixel-face pairs per second (pairs within the faces' blur-expanded boxes, counted forward;
+the JSON also gives how many of them lie within the blur radius).
 )";
 
 std::string cpu_name() {
@@ -78,7 +79,8 @@ int bench_raster(const Args& args) {
     // Pairs are a property of the workload (same faces, boxes and tiles on both backends);
     // the CPU backend counts them.
     counter->set_scene(tb.scene);
-    const uint64_t pairs = counter->render(tb.items, tb.vertices, o).pairs;
+    const RasterResult counted = counter->render(tb.items, tb.vertices, o);
+    const uint64_t pairs = counted.pairs;
     for (auto& [name, r] : backends) {
       r->set_scene(tb.scene);
       const Measure m = time_calls(*r, tb, o, min_s);
@@ -93,7 +95,8 @@ int bench_raster(const Args& args) {
                          {"seconds", m.seconds},
                          {"frame_evals_per_s", evals},
                          {"pairs_per_s", pps},
-                         {"pairs_per_frame", double(pairs) / double(B)}});
+                         {"pairs_per_frame", double(pairs) / double(B)},
+                         {"pairs_within_radius_per_frame", double(counted.pairs_within) / double(B)}});
     }
   }
   if (args.has("json"))

@@ -32,6 +32,7 @@ class CpuRasterizer final : public Rasterizer {
     out.grad = std::move(r.grad);
     out.silhouette = std::move(r.silhouette);
     out.pairs = r.pairs;
+    out.pairs_within = r.pairs_within;
     return out;
   }
 

@@ -22,7 +22,6 @@ using kernels::d::covers;
 using kernels::d::face_pixel_rect;
 using kernels::d::face_geom;
 using kernels::d::face_takes_part;
-using kernels::d::locate;
 using kernels::d::nearest_edge;
 using kernels::d::perspective_depth;
 using kernels::d::pixel_loss;
@@ -35,7 +34,6 @@ using kernels::f::covers;
 using kernels::f::face_pixel_rect;
 using kernels::f::face_geom;
 using kernels::f::face_takes_part;
-using kernels::f::locate;
 using kernels::f::nearest_edge;
 using kernels::f::perspective_depth;
 using kernels::f::pixel_loss;
@@ -70,17 +68,6 @@ struct GeomOf<double> {
 };
 
 template <class R>
-struct HitOf;
-template <>
-struct HitOf<float> {
-  using type = kernels::f::EdgeHit;
-};
-template <>
-struct HitOf<double> {
-  using type = kernels::d::EdgeHit;
-};
-
-template <class R>
 struct Face {
   typename GeomOf<R>::type geom;  // vertices in pixels and per-face distance constants
   glm::ivec2 rmin, rmax;
@@ -98,6 +85,7 @@ struct Work {
   std::vector<R> slot_grad;               // 6 per bin slot: d/d(p0, p1, p2)
   std::vector<R> tile_energy;
   std::vector<uint64_t> tile_pairs;
+  std::vector<uint64_t> tile_within;
   bool finite = true;
 };
 
@@ -186,6 +174,7 @@ struct SoftRasterCpu<R>::Impl {
     w.slot_grad.resize(size_t(entries) * 6);
     w.tile_energy.assign(tiles, R(0));
     w.tile_pairs.assign(tiles, 0);
+    w.tile_within.assign(tiles, 0);
   }
 
   // Stage B for one tile.
@@ -202,24 +191,24 @@ struct SoftRasterCpu<R>::Impl {
     std::fill(g, g + kTilePixels, R(0));
     const uint32_t b0 = w.tile_start[tile], b1 = w.tile_start[tile + 1];
     uint64_t pairs = 0;
+    int within = 0;  // pairs within the blur radius
     for (uint32_t s = b0; s < b1; ++s) {
       const Face<R>& fc = w.faces[w.bin[s]];
       const int xa = std::max(x0, fc.rmin.x), xb = std::min(x1, fc.rmax.x);
       const int ya = std::max(y0, fc.rmin.y), yb = std::min(y1, fc.rmax.y);
       if (xa > xb || ya > yb) continue;
       pairs += uint64_t(xb - xa + 1) * (yb - ya + 1);
-      // Scalar: only the pairs within the blur radius pay for the exp.
+      // Only the pairs within the blur radius pay for the exp.
       for (int y = ya; y <= yb; ++y) {
         R* row = T + (y - y0) * TILE - x0;
         const R py = R(y) + R(0.5);
         for (int x = xa; x <= xb; ++x) {
-          typename HitOf<R>::type hit;
-          if (!locate(V2(R(x) + R(0.5), py), fc.geom, blur_pixels, hit)) continue;
-          const R d = signed_distance2(hit) * ndc_scale2;
+          const R d = signed_distance2(V2(R(x) + R(0.5), py), fc.geom) * ndc_scale2;
           if (d > blur2) continue;
           R D, Dc;
           soft_probability(d, inv_sigma, D, Dc);
           row[x] *= Dc;
+          ++within;
         }
       }
     }
@@ -241,6 +230,7 @@ struct SoftRasterCpu<R>::Impl {
       }
     w.tile_energy[tile] = energy;
     w.tile_pairs[tile] = pairs;
+    w.tile_within[tile] = uint64_t(within);
     if (!o.gradients || !mask) return;
     for (uint32_t s = b0; s < b1; ++s) {
       const Face<R>& fc = w.faces[w.bin[s]];
@@ -356,8 +346,10 @@ SoftOutput<R> SoftRasterCpu<R>::render(const std::vector<RasterItem>& items, con
       R* grad = o.gradients ? out.grad.data() + size_t(it.vertex_offset) * 3 : nullptr;
       m.finish_item(it, vertices, m.work[i], o, has_loss, out.energy[first + i], grad);
     });
-    for (size_t i = 0; i < n; ++i)
+    for (size_t i = 0; i < n; ++i) {
       for (uint64_t p : m.work[i].tile_pairs) out.pairs += p;
+      for (uint64_t p : m.work[i].tile_within) out.pairs_within += p;
+    }
   }
   return out;
 }

@@ -17,7 +17,8 @@ struct SoftOutput {
   std::vector<R> energy;
   std::vector<R> grad;
   std::vector<float> silhouette;
-  uint64_t pairs = 0;
+  uint64_t pairs = 0;         // pixel-face pairs within the faces' boxes
+  uint64_t pairs_within = 0;  // of those, within the blur radius
 };
 
 template <class R>
