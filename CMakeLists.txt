@@ -130,3 +130,56 @@ if(HOIFIT_TESTS)
   add_dependencies(hoifit_tests hoifit)
   gtest_discover_tests(hoifit_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
 endif()
+
+# ---------------------------------------------------------------------------
+# Fuzzers (libFuzzer, clang): one per reader, run briefly by ctest. Built with clang++
+# directly from the reader sources, with ASan and UBSan, when clang's libFuzzer runtime
+# exists (Debian: clang, libclang-rt-14-dev).
+# ---------------------------------------------------------------------------
+option(HOIFIT_FUZZ "Build the libFuzzer targets and run them in ctest (needs clang)" ON)
+set(HOIFIT_FUZZ_SECONDS 10 CACHE STRING "Seconds each fuzzer runs in ctest")
+if(HOIFIT_TESTS AND HOIFIT_FUZZ)
+  find_program(CLANGXX NAMES clang++-14 clang++)
+  set(FUZZ_OK FALSE)
+  if(CLANGXX)
+    file(WRITE ${CMAKE_BINARY_DIR}/fuzz_probe.cpp
+         "#include <cstdint>\n#include <cstddef>\nextern \"C\" int LLVMFuzzerTestOneInput(const uint8_t*, size_t) { return 0; }\n")
+    execute_process(COMMAND ${CLANGXX} -fsanitize=fuzzer ${CMAKE_BINARY_DIR}/fuzz_probe.cpp
+                            -o ${CMAKE_BINARY_DIR}/fuzz_probe
+                    RESULT_VARIABLE probe OUTPUT_QUIET ERROR_QUIET)
+    if(probe EQUAL 0)
+      set(FUZZ_OK TRUE)
+    endif()
+  endif()
+  if(FUZZ_OK)
+    set(S ${CMAKE_SOURCE_DIR}/src)
+    set(FUZZ_npy_SOURCES ${S}/io/npy.cpp ${S}/io/fileio.cpp)
+    set(FUZZ_obj_SOURCES ${S}/io/obj.cpp ${S}/io/fileio.cpp)
+    set(FUZZ_motion_json_SOURCES ${S}/io/cad.cpp ${S}/core/model.cpp ${S}/io/obj.cpp ${S}/io/fileio.cpp)
+    set(FUZZ_3d_info_SOURCES ${S}/io/video.cpp ${S}/io/body.cpp ${S}/io/npy.cpp ${S}/io/obj.cpp
+                             ${S}/io/fileio.cpp)
+    set(FUZZ_3d_info_LIBS -lOpenImageIO -lOpenImageIO_Util)
+    foreach(name npy obj motion_json 3d_info)
+      set(bin ${CMAKE_BINARY_DIR}/fuzz/fuzz_${name})
+      add_custom_command(
+        OUTPUT ${bin}
+        COMMAND ${CMAKE_COMMAND} -E make_directory ${CMAKE_BINARY_DIR}/fuzz
+        COMMAND ${CLANGXX} -std=c++20 -g -O1 -fsanitize=fuzzer,address,undefined
+                -fno-sanitize-recover=undefined -I${CMAKE_SOURCE_DIR}/include
+                ${CMAKE_SOURCE_DIR}/tests/fuzz/fuzz_${name}.cpp ${FUZZ_${name}_SOURCES}
+                ${FUZZ_${name}_LIBS} -o ${bin}
+        DEPENDS ${CMAKE_SOURCE_DIR}/tests/fuzz/fuzz_${name}.cpp ${FUZZ_${name}_SOURCES}
+        COMMENT "fuzzer fuzz_${name}"
+        VERBATIM)
+      add_custom_target(fuzz_${name} ALL DEPENDS ${bin})
+      add_test(NAME fuzz.${name}
+               COMMAND ${CMAKE_SOURCE_DIR}/scripts/run-fuzzer.sh ${bin} ${HOIFIT_FUZZ_SECONDS}
+                       ${CMAKE_SOURCE_DIR}/tests/fuzz/corpus/${name}
+                       ${CMAKE_BINARY_DIR}/fuzz/work_${name})
+      set_tests_properties(fuzz.${name} PROPERTIES TIMEOUT 300)
+    endforeach()
+  else()
+    message(STATUS "libFuzzer not available (install clang and libclang-rt-14-dev): no fuzz tests")
+  endif()
+endif()
+

@@ -1,7 +1,8 @@
 // libFuzzer entry point for the ground-truth text readers of a video folder: 3d_info.txt
 // (and jointstate.txt, its companion, on the same input). Any input must either parse into
 // an annotation whose numbers are finite and in range, or throw hoifit::Error; any other
-// exception, crash or sanitizer report is a bug. Not part of the CMake build; e.g.
+// exception, crash or sanitizer report is a bug. Built and run by ctest when clang's
+// libFuzzer is available (CMakeLists.txt, HOIFIT_FUZZ); by hand:
 //   clang++-14 -std=c++20 -g -O1 -fsanitize=fuzzer,address,undefined -Iinclude \
 //     tests/fuzz/fuzz_3d_info.cpp src/io/video.cpp \
 //     src/io/body.cpp src/io/npy.cpp src/io/obj.cpp src/io/fileio.cpp \
