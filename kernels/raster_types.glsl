@@ -17,7 +17,7 @@ const uint LOSS_NONE = 2u;  // forward only, no target
 const uint FLAG_WRITE_SILHOUETTE = 1u;
 const uint FLAG_GRADIENTS = 2u;
 
-// Batch-wide parameters (push constants on Vulkan). 64 bytes.
+// Batch-wide parameters (push constants on Vulkan). 56 bytes.
 struct RasterParams {
   uint width;          // mask width in pixels
   uint height;         // mask height in pixels
@@ -25,7 +25,6 @@ struct RasterParams {
   uint tiles_y;        // ceil(height / TILE)
   uint item_count;     // items in this submission
   uint face_stride;    // per-item stride of face-indexed buffers (max faces of a model)
-  uint vertex_stride;  // per-item stride of vertex-indexed scratch buffers
   uint bin_capacity;   // per-item capacity of the tile bins, in entries
   real sigma;          // SoftRas sigma (NDC^2 units)
   real inv_sigma;      // 1 / sigma
@@ -34,7 +33,6 @@ struct RasterParams {
   real blur_pixels;    // sqrt(blur2 / ndc_scale2) + 1: conservative box expansion (pixels)
   uint loss;           // LOSS_*
   uint flags;          // FLAG_*
-  uint item_base;      // index of this submission's first item in the caller's batch
 };
 
 // One item: a posed mesh of model `model`, seen with intrinsics K = (fx, fy, cx, cy) in

@@ -88,9 +88,9 @@ using real4 = glm::dvec4;
 #pragma GCC diagnostic pop
 
 // The std430 layouts of kernels/raster_types.glsl.
-static_assert(sizeof(abi::RasterParams) == 64);
-static_assert(offsetof(abi::RasterParams, sigma) == 32);
-static_assert(offsetof(abi::RasterParams, item_base) == 60);
+static_assert(sizeof(abi::RasterParams) == 56);
+static_assert(offsetof(abi::RasterParams, sigma) == 28);
+static_assert(offsetof(abi::RasterParams, flags) == 52);
 static_assert(sizeof(abi::ItemDesc) == 32 && offsetof(abi::ItemDesc, K) == 16);
 static_assert(sizeof(abi::ModelDesc) == 16);
 static_assert(sizeof(abi::FaceData) == 40 && offsetof(abi::FaceData, rect_min) == 24 &&

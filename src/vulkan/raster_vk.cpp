@@ -218,7 +218,7 @@ class VulkanRasterizer final : public Rasterizer {
   }
 
   // --- one sub-batch -------------------------------------------------------------------
-  abi::RasterParams params(const RasterOptions& o, uint32_t n, size_t first) const {
+  abi::RasterParams params(const RasterOptions& o, uint32_t n) const {
     const RasterConstants c = raster_constants(scene_->width, scene_->height, o.sigma);
     abi::RasterParams p{};
     p.width = scene_->width;
@@ -227,7 +227,6 @@ class VulkanRasterizer final : public Rasterizer {
     p.tiles_y = tiles_y();
     p.item_count = n;
     p.face_stride = face_stride_;
-    p.vertex_stride = vertex_stride_;
     p.bin_capacity = bin_capacity_;
     p.sigma = o.sigma;
     p.inv_sigma = 1.0f / o.sigma;
@@ -239,7 +238,6 @@ class VulkanRasterizer final : public Rasterizer {
                                        : abi::LOSS_NONE;
     p.flags = (o.silhouette ? abi::FLAG_WRITE_SILHOUETTE : 0u) |
               (o.gradients ? abi::FLAG_GRADIENTS : 0u);
-    p.item_base = uint32_t(first);
     return p;
   }
 
@@ -353,7 +351,7 @@ class VulkanRasterizer final : public Rasterizer {
       }
       pack(items, vertices, first, n);
       ensure_scratch(n, o.silhouette, false);
-      const abi::RasterParams p = params(o, n, first);
+      const abi::RasterParams p = params(o, n);
       const uint32_t push = sizeof(abi::RasterParams);
       rec_->begin();
       rec_->timestamp("start");
@@ -416,7 +414,7 @@ class VulkanRasterizer final : public Rasterizer {
       }
       pack(items, vertices, first, n);
       ensure_scratch(n, false, true);
-      const abi::RasterParams p = params(o, n, first);
+      const abi::RasterParams p = params(o, n);
       const uint32_t push = sizeof(abi::RasterParams);
       rec_->begin();
       record_binning(p, n);
