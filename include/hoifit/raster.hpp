@@ -106,10 +106,11 @@ std::unique_ptr<Rasterizer> make_cpu_rasterizer(unsigned threads = 0);
 // there is no usable Vulkan device.
 std::unique_ptr<Rasterizer> make_vulkan_rasterizer(int device = -1);
 
-// Checks items and vertices against the scene: model/mask indices, vertex ranges, finite
-// vertices, positive finite intrinsics. Throws hoifit::Error(BadInput).
+// Checks a call against the scene: model/mask indices, vertex ranges, positive finite
+// intrinsics, finite weights, a positive finite sigma. Throws hoifit::Error(BadInput).
+// (Non-finite vertices are not an error: see RasterResult.)
 void validate_raster_call(const RasterScene& scene, const std::vector<RasterItem>& items,
-                          const std::vector<float>& vertices, LossKind loss);
+                          const std::vector<float>& vertices, const RasterOptions& options);
 void validate_raster_scene(const RasterScene& scene);
 
 // The derived constants, as both backends use them.

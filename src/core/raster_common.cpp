@@ -48,7 +48,10 @@ void validate_raster_scene(const RasterScene& scene) {
 }
 
 void validate_raster_call(const RasterScene& scene, const std::vector<RasterItem>& items,
-                          const std::vector<float>& vertices, LossKind loss) {
+                          const std::vector<float>& vertices, const RasterOptions& options) {
+  if (!(options.sigma > 0.0f) || !std::isfinite(options.sigma))
+    throw bad_input("renderer: sigma must be positive and finite");
+  const LossKind loss = options.loss;
   if (vertices.size() % 3 != 0)
     throw bad_input("renderer: vertex array length " + std::to_string(vertices.size()) +
                     " is not a multiple of 3");

@@ -23,9 +23,7 @@ class CpuRasterizer final : public Rasterizer {
 
   RasterResult render(const std::vector<RasterItem>& items, const std::vector<float>& vertices,
                       const RasterOptions& options) override {
-    check(items, vertices, options.loss);
-    if (!(options.sigma > 0.0f) || !std::isfinite(options.sigma))
-      throw bad_input("renderer: sigma must be positive and finite");
+    check(items, vertices, options);
     cpu::SoftOutput<float> r = core_.render(items, vertices.data(), vertices.size(), options);
     RasterResult out;
     out.energy = std::move(r.energy);
@@ -38,15 +36,17 @@ class CpuRasterizer final : public Rasterizer {
 
   HardResult render_hard(const std::vector<RasterItem>& items,
                          const std::vector<float>& vertices) override {
-    check(items, vertices, LossKind::None);
+    RasterOptions hard;
+    hard.loss = LossKind::None;
+    check(items, vertices, hard);
     return core_.render_hard(items, vertices.data());
   }
 
  private:
   void check(const std::vector<RasterItem>& items, const std::vector<float>& vertices,
-             LossKind loss) const {
+             const RasterOptions& options) const {
     if (!scene_) throw internal_error("renderer: render() before set_scene()");
-    validate_raster_call(*scene_, items, vertices, loss);
+    validate_raster_call(*scene_, items, vertices, options);
   }
 
   cpu::SoftRasterCpu<float> core_;

@@ -103,9 +103,7 @@ class VulkanRasterizer final : public Rasterizer {
 
   RasterResult render(const std::vector<RasterItem>& items, const std::vector<float>& vertices,
                       const RasterOptions& options) override {
-    check(items, vertices, options.loss);
-    if (!(options.sigma > 0.0f) || !std::isfinite(options.sigma))
-      throw bad_input("renderer: sigma must be positive and finite");
+    check(items, vertices, options);
     RasterResult out;
     out.energy.assign(items.size(), 0.0f);
     if (options.gradients) out.grad.assign(vertices.size(), 0.0f);
@@ -133,7 +131,9 @@ class VulkanRasterizer final : public Rasterizer {
 
   HardResult render_hard(const std::vector<RasterItem>& items,
                          const std::vector<float>& vertices) override {
-    check(items, vertices, LossKind::None);
+    RasterOptions hard;
+    hard.loss = LossKind::None;
+    check(items, vertices, hard);
     const size_t pixels = size_t(scene_->width) * scene_->height;
     HardResult out;
     out.coverage.assign(items.size() * pixels, 0);
@@ -438,9 +438,9 @@ class VulkanRasterizer final : public Rasterizer {
   }
 
   void check(const std::vector<RasterItem>& items, const std::vector<float>& vertices,
-             LossKind loss) const {
+             const RasterOptions& options) const {
     if (!scene_) throw internal_error("renderer: render() before set_scene()");
-    validate_raster_call(*scene_, items, vertices, loss);
+    validate_raster_call(*scene_, items, vertices, options);
   }
 
   std::shared_ptr<vk::Context> ctx_;
