@@ -16,6 +16,7 @@
 #include "hoifit/error.hpp"
 #include "hoifit/fileio.hpp"
 #include "hoifit/model.hpp"
+#include "test_util.hpp"
 
 namespace fs = std::filesystem;
 using hoifit::ArticulatedModel;
@@ -24,55 +25,11 @@ using hoifit::JointType;
 
 namespace {
 
+using hoifit::test::throws_bad_input_with;
+using hoifit::test::write_text;
+using TempDir = hoifit::test::TaggedTempDir<"hoifit_cad">;  // /tmp/hoifit_cad_XXXXXX
+
 constexpr double kPi = std::numbers::pi;
-
-class TempDir {
- public:
-  TempDir() {
-    std::string pattern = (fs::temp_directory_path() / "hoifit_cad_XXXXXX").string();
-    if (::mkdtemp(pattern.data()) == nullptr) throw std::runtime_error("mkdtemp failed");
-    path_ = pattern;
-  }
-  ~TempDir() {
-    std::error_code ec;
-    fs::remove_all(path_, ec);
-  }
-  const fs::path& path() const { return path_; }
-
- private:
-  fs::path path_;
-};
-
-// Passes when f throws hoifit::Error (BadInput) whose one-line message contains every part.
-template <class F>
-testing::AssertionResult throws_with(F&& f, const std::vector<std::string_view>& parts) {
-  try {
-    f();
-  } catch (const hoifit::Error& e) {
-    const std::string message = e.what();
-    if (e.kind() != hoifit::ErrorKind::BadInput) {
-      return testing::AssertionFailure() << "not BadInput: " << message;
-    }
-    if (message.find('\n') != std::string::npos) {
-      return testing::AssertionFailure() << "message has several lines: " << message;
-    }
-    for (const std::string_view part : parts) {
-      if (message.find(part) == std::string::npos) {
-        return testing::AssertionFailure()
-               << "message \"" << message << "\" lacks \"" << part << "\"";
-      }
-    }
-    return testing::AssertionSuccess();
-  } catch (const std::exception& e) {
-    return testing::AssertionFailure() << "threw a non-hoifit exception: " << e.what();
-  }
-  return testing::AssertionFailure() << "did not throw";
-}
-
-void write_text(const fs::path& path, const std::string& text) {
-  fs::create_directories(path.parent_path());
-  hoifit::write_file_atomic(path, text);
-}
 
 // A door (revolute), a drawer (prismatic) and a base, each a tetrahedron at its own place.
 ArticulatedModel cabinet(const std::string& id = "45261") {
@@ -204,15 +161,15 @@ TEST(CadRoundTrip, InvalidModelsAndNamesWriteNothing) {
   TempDir tmp;
   ArticulatedModel model = cabinet();
   model.id = "../escape";
-  EXPECT_TRUE(throws_with([&] { hoifit::write_cad_model(tmp.path(), model); },
-                          {"must be plain folder names"}));
+  EXPECT_TRUE(throws_bad_input_with([&] { hoifit::write_cad_model(tmp.path(), model); },
+                                    {"must be plain folder names"}));
   model.id = ".hidden";
-  EXPECT_TRUE(throws_with([&] { hoifit::write_cad_model(tmp.path(), model); },
-                          {"must be plain folder names"}));
+  EXPECT_TRUE(throws_bad_input_with([&] { hoifit::write_cad_model(tmp.path(), model); },
+                                    {"must be plain folder names"}));
   model = cabinet();
   model.joints[1].lower = 1;  // > upper
-  EXPECT_TRUE(throws_with([&] { hoifit::write_cad_model(tmp.path(), model); },
-                          {"45261: part 1", "joint limits reversed"}));
+  EXPECT_TRUE(throws_bad_input_with([&] { hoifit::write_cad_model(tmp.path(), model); },
+                                    {"45261: part 1", "joint limits reversed"}));
   EXPECT_TRUE(fs::is_empty(tmp.path()));
 }
 
@@ -304,8 +261,8 @@ TEST(CadList, NaturalOrderSkipsFilesAndHiddenFolders) {
   ASSERT_EQ(models.size(), 3u);
   EXPECT_EQ(models[1].id, "10");
   EXPECT_EQ(models[1].vertices, cabinet().vertices);
-  EXPECT_TRUE(throws_with([&] { hoifit::list_cad_models(tmp.path(), "laptop"); },
-                          {"laptop: no such directory"}));
+  EXPECT_TRUE(throws_bad_input_with([&] { hoifit::list_cad_models(tmp.path(), "laptop"); },
+                                    {"laptop: no such directory"}));
 }
 
 TEST(CadBroken, EveryProblemGivesAClearError) {
@@ -416,7 +373,7 @@ TEST(CadBroken, EveryProblemGivesAClearError) {
     ASSERT_NO_THROW(hoifit::read_cad_model(dir));
     if (!c.motion.empty()) write_text(dir / "motion.json", c.motion);
     if (!c.mesh0.empty()) write_text(dir / "final" / "0_rescaled_sapien.obj", c.mesh0);
-    EXPECT_TRUE(throws_with([&] { hoifit::read_cad_model(dir); }, c.message));
+    EXPECT_TRUE(throws_bad_input_with([&] { hoifit::read_cad_model(dir); }, c.message));
   }
 }
 
@@ -425,20 +382,24 @@ TEST(CadBroken, MissingFilesAndWrongMeshCounts) {
   const fs::path dir = tmp.path() / "dishwasher" / "12085";
   write_door_model(dir);
   fs::remove(dir / "motion.json");
-  EXPECT_TRUE(throws_with([&] { hoifit::read_cad_model(dir); }, {"motion.json: no such file"}));
+  EXPECT_TRUE(
+      throws_bad_input_with([&] { hoifit::read_cad_model(dir); }, {"motion.json: no such file"}));
 
   write_door_model(dir);
   fs::remove(dir / "final" / "1_rescaled_sapien.obj");
-  EXPECT_TRUE(throws_with([&] { hoifit::read_cad_model(dir); },
-                          {"final: 1 part meshes (*_rescaled_sapien.obj) but motion.json has 1 "
-                           "entries; expected 2"}));
+  EXPECT_TRUE(
+      throws_bad_input_with([&] { hoifit::read_cad_model(dir); },
+                            {"final: 1 part meshes (*_rescaled_sapien.obj) but motion.json has 1 "
+                             "entries; expected 2"}));
 
   write_door_model(dir);
   write_text(dir / "final" / "2_rescaled_sapien.obj", kTriangleObj);
-  EXPECT_TRUE(throws_with([&] { hoifit::read_cad_model(dir); }, {"final: 3 part meshes"}));
+  EXPECT_TRUE(
+      throws_bad_input_with([&] { hoifit::read_cad_model(dir); }, {"final: 3 part meshes"}));
 
   fs::remove_all(dir / "final");
-  EXPECT_TRUE(throws_with([&] { hoifit::read_cad_model(dir); }, {"final: no such directory"}));
+  EXPECT_TRUE(
+      throws_bad_input_with([&] { hoifit::read_cad_model(dir); }, {"final: no such directory"}));
 }
 
 TEST(CadMotionJson, ParsesEntriesInFileOrder) {

@@ -15,50 +15,14 @@
 
 #include "hoifit/error.hpp"
 #include "hoifit/fileio.hpp"
+#include "test_util.hpp"
 
 namespace fs = std::filesystem;
 
 namespace {
 
-class TempDir {
- public:
-  TempDir() {
-    std::string pattern = (fs::temp_directory_path() / "hoifit_fileio_XXXXXX").string();
-    if (::mkdtemp(pattern.data()) == nullptr) throw std::runtime_error("mkdtemp failed");
-    path_ = pattern;
-  }
-  ~TempDir() {
-    std::error_code ec;
-    fs::remove_all(path_, ec);
-  }
-  const fs::path& path() const { return path_; }
-
- private:
-  fs::path path_;
-};
-
-// Passes when f throws hoifit::Error whose one-line message contains every part.
-template <class F>
-testing::AssertionResult throws_with(F&& f, const std::vector<std::string_view>& parts) {
-  try {
-    f();
-  } catch (const hoifit::Error& e) {
-    const std::string message = e.what();
-    if (message.find('\n') != std::string::npos) {
-      return testing::AssertionFailure() << "message has several lines: " << message;
-    }
-    for (const std::string_view part : parts) {
-      if (message.find(part) == std::string::npos) {
-        return testing::AssertionFailure()
-               << "message \"" << message << "\" lacks \"" << part << "\"";
-      }
-    }
-    return testing::AssertionSuccess();
-  } catch (const std::exception& e) {
-    return testing::AssertionFailure() << "threw a non-hoifit exception: " << e.what();
-  }
-  return testing::AssertionFailure() << "did not throw";
-}
+using hoifit::test::throws_with;
+using TempDir = hoifit::test::TaggedTempDir<"hoifit_fileio">;  // /tmp/hoifit_fileio_XXXXXX
 
 std::vector<std::string> names_in(const fs::path& dir) {
   std::vector<std::string> names;

@@ -10,6 +10,7 @@
 
 #include "hoifit/error.hpp"
 #include "hoifit/model.hpp"
+#include "test_util.hpp"
 
 using hoifit::ArticulatedModel;
 using hoifit::Joint;
@@ -19,31 +20,7 @@ using Triangles = std::vector<std::array<uint32_t, 3>>;
 
 namespace {
 
-// Passes when f throws hoifit::Error (BadInput) whose one-line message contains every part.
-template <class F>
-testing::AssertionResult throws_with(F&& f, const std::vector<std::string_view>& parts) {
-  try {
-    f();
-  } catch (const hoifit::Error& e) {
-    const std::string message = e.what();
-    if (e.kind() != hoifit::ErrorKind::BadInput) {
-      return testing::AssertionFailure() << "not BadInput: " << message;
-    }
-    if (message.find('\n') != std::string::npos) {
-      return testing::AssertionFailure() << "message has several lines: " << message;
-    }
-    for (const std::string_view part : parts) {
-      if (message.find(part) == std::string::npos) {
-        return testing::AssertionFailure()
-               << "message \"" << message << "\" lacks \"" << part << "\"";
-      }
-    }
-    return testing::AssertionSuccess();
-  } catch (const std::exception& e) {
-    return testing::AssertionFailure() << "threw a non-hoifit exception: " << e.what();
-  }
-  return testing::AssertionFailure() << "did not throw";
-}
+using hoifit::test::throws_bad_input_with;
 
 Joint door_joint() {
   Joint joint;
@@ -186,30 +163,30 @@ TEST(ModelValidate, RefusesDegenerateModels) {
     SCOPED_TRACE(c.what);
     ArticulatedModel model = door_and_base();
     c.breaks(model);
-    EXPECT_TRUE(throws_with([&] { hoifit::validate_model(model, "m"); }, c.message));
+    EXPECT_TRUE(throws_bad_input_with([&] { hoifit::validate_model(model, "m"); }, c.message));
   }
 }
 
 TEST(ModelValidate, MeshChecks) {
   const Positions square = {{0, 0, 0}, {1, 0, 0}, {1, 1, 0}, {0, 1, 0}};
   EXPECT_NO_THROW(hoifit::validate_mesh(square, Triangles{{0, 1, 2}, {0, 2, 3}}, "sq.obj"));
-  EXPECT_TRUE(throws_with([&] { hoifit::validate_mesh({}, Triangles{}, "e.obj"); },
-                          {"e.obj: no vertices"}));
-  EXPECT_TRUE(throws_with([&] { hoifit::validate_mesh(square, Triangles{}, "sq.obj"); },
-                          {"sq.obj: no triangles"}));
-  EXPECT_TRUE(throws_with(
+  EXPECT_TRUE(throws_bad_input_with([&] { hoifit::validate_mesh({}, Triangles{}, "e.obj"); },
+                                    {"e.obj: no vertices"}));
+  EXPECT_TRUE(throws_bad_input_with([&] { hoifit::validate_mesh(square, Triangles{}, "sq.obj"); },
+                                    {"sq.obj: no triangles"}));
+  EXPECT_TRUE(throws_bad_input_with(
       [&] {
         hoifit::validate_mesh(square, Triangles{{0, 1, 4}}, "sq.obj");
       },
       {"sq.obj: triangle 0 uses vertex 4, but there are 4 vertices"}));
   // Collinear corners and a repeated corner have zero area; a thin sliver does not.
   const Positions line = {{0, 0, 0}, {1, 1, 1}, {2, 2, 2}, {2, 2, 2.0001f}};
-  EXPECT_TRUE(throws_with(
+  EXPECT_TRUE(throws_bad_input_with(
       [&] {
         hoifit::validate_mesh(line, Triangles{{0, 1, 2}}, "l.obj");
       },
       {"l.obj: triangle 0 (0-based vertices 0, 1, 2) has zero area"}));
-  EXPECT_TRUE(throws_with(
+  EXPECT_TRUE(throws_bad_input_with(
       [&] {
         hoifit::validate_mesh(line, Triangles{{0, 3, 3}}, "l.obj");
       },

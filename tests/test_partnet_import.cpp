@@ -28,6 +28,7 @@
 #include "hoifit/partnet.hpp"
 #include "hoifit/primitives.hpp"
 #include "hoifit/raster.hpp"
+#include "test_util.hpp"
 
 namespace fs = std::filesystem;
 using hoifit::ArticulatedModel;
@@ -36,49 +37,11 @@ using Vec3 = std::array<double, 3>;
 
 namespace {
 
+using hoifit::test::throws_with;
+using hoifit::test::write_text;
+using TempDir = hoifit::test::TaggedTempDir<"hoifit_partnet">;  // /tmp/hoifit_partnet_XXXXXX
+
 constexpr double kPi = std::numbers::pi;
-
-class TempDir {
- public:
-  TempDir() {
-    std::string pattern = (fs::temp_directory_path() / "hoifit_partnet_XXXXXX").string();
-    if (::mkdtemp(pattern.data()) == nullptr) throw std::runtime_error("mkdtemp failed");
-    path_ = pattern;
-  }
-  ~TempDir() {
-    std::error_code ec;
-    fs::remove_all(path_, ec);
-  }
-  const fs::path& path() const { return path_; }
-
- private:
-  fs::path path_;
-};
-
-// Passes when f throws hoifit::Error whose one-line message contains every part.
-template <class F>
-testing::AssertionResult throws_with(F&& f, const std::vector<std::string_view>& parts) {
-  try {
-    f();
-  } catch (const hoifit::Error& e) {
-    const std::string message = e.what();
-    if (message.find('\n') != std::string::npos)
-      return testing::AssertionFailure() << "message has several lines: " << message;
-    for (const std::string_view part : parts)
-      if (message.find(part) == std::string::npos)
-        return testing::AssertionFailure()
-               << "message \"" << message << "\" lacks \"" << part << "\"";
-    return testing::AssertionSuccess();
-  } catch (const std::exception& e) {
-    return testing::AssertionFailure() << "threw a non-hoifit exception: " << e.what();
-  }
-  return testing::AssertionFailure() << "did not throw";
-}
-
-void write_text(const fs::path& path, std::string_view text) {
-  fs::create_directories(path.parent_path());
-  hoifit::write_file_atomic(path, text);
-}
 
 // A centred box of the given size, each face split into n x n quads.
 void write_box(const fs::path& path, double sx, double sy, double sz, uint32_t n) {

@@ -24,6 +24,7 @@
 #include "hoifit/npy.hpp"
 #include "hoifit/obj.hpp"
 #include "hoifit/video.hpp"
+#include "test_util.hpp"
 
 namespace fs = std::filesystem;
 using hoifit::Severity;
@@ -31,53 +32,9 @@ using hoifit::Video;
 
 namespace {
 
-class TempDir {
- public:
-  TempDir() {
-    std::string pattern = (fs::temp_directory_path() / "hoifit_video_XXXXXX").string();
-    if (::mkdtemp(pattern.data()) == nullptr) throw std::runtime_error("mkdtemp failed");
-    path_ = pattern;
-  }
-  ~TempDir() {
-    std::error_code ec;
-    fs::remove_all(path_, ec);
-  }
-  const fs::path& path() const { return path_; }
-
- private:
-  fs::path path_;
-};
-
-// Passes when `message` is one line containing every part.
-testing::AssertionResult message_has(const std::string& message,
-                                     const std::vector<std::string>& parts) {
-  if (message.find('\n') != std::string::npos) {
-    return testing::AssertionFailure() << "message has several lines: " << message;
-  }
-  for (const std::string& part : parts) {
-    if (message.find(part) == std::string::npos) {
-      return testing::AssertionFailure()
-             << "message \"" << message << "\" lacks \"" << part << "\"";
-    }
-  }
-  return testing::AssertionSuccess();
-}
-
-// Passes when f throws hoifit::Error (BadInput) whose message contains every part.
-template <class F>
-testing::AssertionResult throws_with(F&& f, const std::vector<std::string>& parts) {
-  try {
-    f();
-  } catch (const hoifit::Error& e) {
-    if (e.kind() != hoifit::ErrorKind::BadInput) {
-      return testing::AssertionFailure() << "not BadInput: " << e.what();
-    }
-    return message_has(e.what(), parts);
-  } catch (const std::exception& e) {
-    return testing::AssertionFailure() << "threw a non-hoifit exception: " << e.what();
-  }
-  return testing::AssertionFailure() << "did not throw";
-}
+using hoifit::test::message_has;
+using hoifit::test::throws_bad_input_with;
+using TempDir = hoifit::test::TaggedTempDir<"hoifit_video">;  // /tmp/hoifit_video_XXXXXX
 
 // Passes when the video has a problem of `severity` whose message contains every part.
 testing::AssertionResult has_problem(const Video& v, Severity severity,
@@ -308,13 +265,14 @@ TEST(VideoInfo, BrokenFilesNameTheLineAndTheProblem) {
   for (const Case& c : cases) {
     std::vector<std::string> lines = info_lines();
     lines[c.line] = c.text;
-    EXPECT_TRUE(throws_with([&] { hoifit::parse_3d_info(join_lines(lines), "info.txt"); }, c.parts))
+    EXPECT_TRUE(throws_bad_input_with([&] { hoifit::parse_3d_info(join_lines(lines), "info.txt"); },
+                                      c.parts))
         << c.text;
   }
-  EXPECT_TRUE(throws_with([] { hoifit::parse_3d_info("a\nb\nc\n", "info.txt"); },
-                          {"info.txt: 3 lines, expected at least 14"}));
-  EXPECT_TRUE(throws_with([] { hoifit::parse_3d_info("", "info.txt"); },
-                          {"info.txt: 0 lines, expected at least 14"}));
+  EXPECT_TRUE(throws_bad_input_with([] { hoifit::parse_3d_info("a\nb\nc\n", "info.txt"); },
+                                    {"info.txt: 3 lines, expected at least 14"}));
+  EXPECT_TRUE(throws_bad_input_with([] { hoifit::parse_3d_info("", "info.txt"); },
+                                    {"info.txt: 0 lines, expected at least 14"}));
 }
 
 // ---------------------------------------------------------------------------------------
@@ -328,16 +286,16 @@ TEST(VideoJointstate, OneNumberPerLine) {
 }
 
 TEST(VideoJointstate, RefusesWhatTheReferenceWouldSilentlySkip) {
-  EXPECT_TRUE(throws_with([] { hoifit::parse_jointstate("1\nten\n", "js.txt"); },
-                          {"js.txt:line 2: not a number 'ten'"}));
-  EXPECT_TRUE(throws_with([] { hoifit::parse_jointstate("1 2\n", "js.txt"); },
-                          {"js.txt:line 1: not a number '1 2'"}));
-  EXPECT_TRUE(throws_with([] { hoifit::parse_jointstate("1\nnan\n", "js.txt"); },
-                          {"js.txt:line 2: not a number 'nan'"}));
-  EXPECT_TRUE(throws_with([] { hoifit::parse_jointstate("1e999\n", "js.txt"); },
-                          {"js.txt:line 1: non-finite value '1e999'"}));
-  EXPECT_TRUE(
-      throws_with([] { hoifit::parse_jointstate("\n \n", "js.txt"); }, {"js.txt: no values"}));
+  EXPECT_TRUE(throws_bad_input_with([] { hoifit::parse_jointstate("1\nten\n", "js.txt"); },
+                                    {"js.txt:line 2: not a number 'ten'"}));
+  EXPECT_TRUE(throws_bad_input_with([] { hoifit::parse_jointstate("1 2\n", "js.txt"); },
+                                    {"js.txt:line 1: not a number '1 2'"}));
+  EXPECT_TRUE(throws_bad_input_with([] { hoifit::parse_jointstate("1\nnan\n", "js.txt"); },
+                                    {"js.txt:line 2: not a number 'nan'"}));
+  EXPECT_TRUE(throws_bad_input_with([] { hoifit::parse_jointstate("1e999\n", "js.txt"); },
+                                    {"js.txt:line 1: non-finite value '1e999'"}));
+  EXPECT_TRUE(throws_bad_input_with([] { hoifit::parse_jointstate("\n \n", "js.txt"); },
+                                    {"js.txt: no values"}));
 }
 
 // ---------------------------------------------------------------------------------------
@@ -370,10 +328,10 @@ TEST(VideoImages, SizeFromTheHeaderAndFullReads) {
   EXPECT_EQ(mask.values, (std::vector<float>{0, 1, 1, 1, 1, 1}));
 
   hoifit::write_file_atomic(dir.path() / "bad.jpg", "not a jpeg");
-  EXPECT_TRUE(throws_with([&] { hoifit::read_image_size(dir.path() / "bad.jpg"); },
-                          {(dir.path() / "bad.jpg").string() + ": cannot open image ("}));
-  EXPECT_TRUE(throws_with([&] { hoifit::read_rgb_image(dir.path() / "none.png"); },
-                          {"none.png: cannot open image ("}));
+  EXPECT_TRUE(throws_bad_input_with([&] { hoifit::read_image_size(dir.path() / "bad.jpg"); },
+                                    {(dir.path() / "bad.jpg").string() + ": cannot open image ("}));
+  EXPECT_TRUE(throws_bad_input_with([&] { hoifit::read_rgb_image(dir.path() / "none.png"); },
+                                    {"none.png: cannot open image ("}));
 }
 
 TEST(VideoImages, NpyMasks) {
@@ -388,11 +346,12 @@ TEST(VideoImages, NpyMasks) {
 
   const float floats[4] = {0, 1, 1, 0};
   hoifit::write_npy(path, {2, 2}, floats);
-  EXPECT_TRUE(throws_with([&] { hoifit::read_mask(path); },
-                          {path.string() + ": mask dtype float32, expected bool or uint8"}));
+  EXPECT_TRUE(
+      throws_bad_input_with([&] { hoifit::read_mask(path); },
+                            {path.string() + ": mask dtype float32, expected bool or uint8"}));
   hoifit::write_npy(path, {1, 2, 3}, values);
-  EXPECT_TRUE(throws_with([&] { hoifit::read_mask(path); },
-                          {path.string() + ": expected shape (*, *), found (1, 2, 3)"}));
+  EXPECT_TRUE(throws_bad_input_with([&] { hoifit::read_mask(path); },
+                                    {path.string() + ": expected shape (*, *), found (1, 2, 3)"}));
 }
 
 // ---------------------------------------------------------------------------------------
@@ -480,8 +439,9 @@ TEST(VideoLoad, PathsWithSpacesAndNonAsciiNames) {
   // Errors name such paths too.
   fs::remove(dir / "smplv2d" / "0002.npy");
   hoifit::write_file_atomic(dir / "smplv2d" / "0002.npy", "junk");
-  EXPECT_TRUE(throws_with([&] { hoifit::load_video(dir); },
-                          {(dir / "smplv2d" / "0002.npy").string() + ": not a .npy file"}));
+  EXPECT_TRUE(
+      throws_bad_input_with([&] { hoifit::load_video(dir); },
+                            {(dir / "smplv2d" / "0002.npy").string() + ": not a .npy file"}));
 }
 
 TEST(VideoLoad, CategoryFromTheFolderOrTheNamePrefix) {
@@ -758,7 +718,7 @@ TEST(VideoBroken, EachErrorNamesTheFileAndTheProblem) {
     const fs::path dir = tmp.path() / "dishwasher" / ("b001-" + std::to_string(index++));
     write_video(dir);
     c.breakit(dir);
-    EXPECT_TRUE(throws_with([&] { hoifit::load_video(dir); }, c.parts)) << c.what;
+    EXPECT_TRUE(throws_bad_input_with([&] { hoifit::load_video(dir); }, c.parts)) << c.what;
     const Video v = load_collecting(dir);
     EXPECT_FALSE(v.usable()) << c.what;
     EXPECT_TRUE(has_problem(v, Severity::Error, c.parts)) << c.what;
@@ -790,8 +750,8 @@ TEST(VideoBroken, CollectingFindsEveryProblemAtOnce) {
   EXPECT_TRUE(v.humans[1].has_value());
   EXPECT_FALSE(v.humans[2].has_value());
 
-  EXPECT_TRUE(
-      throws_with([&] { hoifit::load_video(tmp.path() / "none"); }, {"none: no such directory"}));
+  EXPECT_TRUE(throws_bad_input_with([&] { hoifit::load_video(tmp.path() / "none"); },
+                                    {"none: no such directory"}));
 }
 
 // ---------------------------------------------------------------------------------------
