@@ -234,31 +234,28 @@ struct SoftRasterCpu<R>::Impl {
     if (!o.gradients || !mask) return;
     for (uint32_t s = b0; s < b1; ++s) {
       const Face<R>& fc = w.faces[w.bin[s]];
-      R g0x = 0, g0y = 0, g1x = 0, g1y = 0, g2x = 0, g2y = 0;
+      V2 g0(0), g1(0), g2(0);
       const int xa = std::max(x0, fc.rmin.x), xb = std::min(x1, fc.rmax.x);
       const int ya = std::max(y0, fc.rmin.y), yb = std::min(y1, fc.rmax.y);
       if (any_gradient)
         for (int y = ya; y <= yb; ++y) {
-          const R* grow = g + (y - y0) * TILE;
+          const R* grow = g + (y - y0) * TILE - x0;
           const R py = R(y) + R(0.5);
-#pragma omp simd reduction(+ : g0x, g0y, g1x, g1y, g2x, g2y)
-          for (int i = 0; i < TILE; ++i) {
-            const int x = x0 + i;
+          for (int x = xa; x <= xb; ++x) {
+            if (grow[x] == R(0)) continue;  // an inactive pixel adds nothing
             const V2 p(R(x) + R(0.5), py);
             const auto hit = nearest_edge(p, fc.geom);
             const R d = signed_distance2(hit) * ndc_scale2;
+            if (d > blur2) continue;
             R D, Dc;
             soft_probability(d, inv_sigma, D, Dc);
-            // dS/dd = -D T / sigma; grow holds dE/dS * T (zero for inactive pixels).
-            const bool use = x >= xa && x <= xb && d <= blur2;
-            V2 a0(0), a1(0), a2(0);
-            signed_distance2_grad(p, fc.geom, hit,
-                                  use ? -grow[i] * D * inv_sigma * ndc_scale2 : R(0), a0, a1, a2);
-            g0x += a0.x, g0y += a0.y, g1x += a1.x, g1y += a1.y, g2x += a2.x, g2y += a2.y;
+            // dS/dd = -D T / sigma; grow holds dE/dS * T.
+            signed_distance2_grad(p, fc.geom, hit, -grow[x] * D * inv_sigma * ndc_scale2, g0, g1,
+                                  g2);
           }
         }
       R* out = &w.slot_grad[size_t(s) * 6];
-      out[0] = g0x, out[1] = g0y, out[2] = g1x, out[3] = g1y, out[4] = g2x, out[5] = g2y;
+      out[0] = g0.x, out[1] = g0.y, out[2] = g1.x, out[3] = g1.y, out[4] = g2.x, out[5] = g2.y;
     }
   }
   // Stage C.
