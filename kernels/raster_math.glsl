@@ -34,9 +34,23 @@ struct FaceGeom {
   real2 v2;
   real3 inv_len2;
   real orient;
+  // Edge i's line as h_i(p) = nx[i] p.x + ny[i] p.y + c[i], the signed distance in pixels,
+  // positive outside the face (for row_span).
+  real3 nx;
+  real3 ny;
+  real3 c;
 };
 
 KERNEL real inverse_or_zero(real x) { return x > real(0) ? real(1) / x : real(0); }
+
+// Outward unit normal and offset of the line through a, b (orient: sign of the face area).
+KERNEL real3 edge_line(real2 a, real2 b, real orient) {
+  real2 e = b - a;
+  real inv = inverse_or_zero(sqrt(dot(e, e))) * orient;
+  real nx = -e.y * inv;
+  real ny = e.x * inv;
+  return real3(nx, ny, -(nx * a.x + ny * a.y));
+}
 
 KERNEL FaceGeom face_geom(real2 v0, real2 v1, real2 v2) {
   FaceGeom g;
@@ -46,7 +60,32 @@ KERNEL FaceGeom face_geom(real2 v0, real2 v1, real2 v2) {
   g.inv_len2 = real3(inverse_or_zero(dot(v1 - v0, v1 - v0)), inverse_or_zero(dot(v2 - v1, v2 - v1)),
                      inverse_or_zero(dot(v0 - v2, v0 - v2)));
   g.orient = edge_function(v0, v1, v2) < real(0) ? real(-1) : real(1);
+  real3 l0 = edge_line(v0, v1, g.orient);
+  real3 l1 = edge_line(v1, v2, g.orient);
+  real3 l2 = edge_line(v2, v0, g.orient);
+  g.nx = real3(l0.x, l1.x, l2.x);
+  g.ny = real3(l0.y, l1.y, l2.y);
+  g.c = real3(l0.z, l1.z, l2.z);
   return g;
+}
+
+// Narrows [lo, hi] to the x where h(x) = nx x + rest <= r.
+KERNEL void clip_to_line(real nx, real rest, real r, INOUT(real) lo, INOUT(real) hi) {
+  if (nx > real(0)) hi = min(hi, (r - rest) / nx);
+  else if (nx < real(0)) lo = max(lo, (r - rest) / nx);
+  else if (rest > r) hi = lo - real(1);  // the whole row is beyond the line
+}
+
+// The x range of row y within which a point can be within r pixels of the face: outside
+// it, p is farther than r beyond some edge's line, hence farther than r from the face.
+// Returns lo > hi when the row misses.
+KERNEL real2 row_span(FaceGeom g, real y, real r) {
+  real lo = real(-3.0e38);
+  real hi = real(3.0e38);
+  clip_to_line(g.nx.x, g.ny.x * y + g.c.x, r, lo, hi);
+  clip_to_line(g.nx.y, g.ny.y * y + g.c.y, r, lo, hi);
+  clip_to_line(g.nx.z, g.ny.z * y + g.c.z, r, lo, hi);
+  return real2(lo, hi);
 }
 
 // Squared distance from p to the segment a-b; t is the clamped projection parameter.

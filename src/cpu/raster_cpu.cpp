@@ -26,6 +26,7 @@ using kernels::d::nearest_edge;
 using kernels::d::perspective_depth;
 using kernels::d::pixel_loss;
 using kernels::d::project_point;
+using kernels::d::row_span;
 using kernels::d::projection_grad;
 using kernels::d::signed_distance2;
 using kernels::d::signed_distance2_grad;
@@ -38,6 +39,7 @@ using kernels::f::nearest_edge;
 using kernels::f::perspective_depth;
 using kernels::f::pixel_loss;
 using kernels::f::project_point;
+using kernels::f::row_span;
 using kernels::f::projection_grad;
 using kernels::f::signed_distance2;
 using kernels::f::signed_distance2_grad;
@@ -177,6 +179,15 @@ struct SoftRasterCpu<R>::Impl {
     w.tile_within.assign(tiles, 0);
   }
 
+  // The columns of [xa, xb] whose pixel centres on row py can be within the blur radius of
+  // the face (kernels: row_span).
+  std::pair<int, int> span_in(const Face<R>& fc, R py, int xa, int xb) const {
+    const auto span = row_span(fc.geom, py, blur_pixels);
+    const R lo = std::ceil(std::clamp(span.x - R(0.5), R(xa), R(xb + 1)));
+    const R hi = std::floor(std::clamp(span.y - R(0.5), R(xa - 1), R(xb)));
+    return {int(lo), int(hi)};
+  }
+
   // Stage B for one tile.
   void raster_tile(const RasterItem& it, Work<R>& w, int tile, const RasterOptions& o,
                    uint32_t loss, float* silhouette) {
@@ -198,11 +209,13 @@ struct SoftRasterCpu<R>::Impl {
       const int ya = std::max(y0, fc.rmin.y), yb = std::min(y1, fc.rmax.y);
       if (xa > xb || ya > yb) continue;
       pairs += uint64_t(xb - xa + 1) * (yb - ya + 1);
-      // Only the pairs within the blur radius pay for the exp.
+      // Only the pairs within the blur radius pay for the exp; row_span skips the pixels
+      // beyond an edge's line by more than the radius.
       for (int y = ya; y <= yb; ++y) {
         R* row = T + (y - y0) * TILE - x0;
         const R py = R(y) + R(0.5);
-        for (int x = xa; x <= xb; ++x) {
+        const auto [sa, sb] = span_in(fc, py, xa, xb);
+        for (int x = sa; x <= sb; ++x) {
           const R d = signed_distance2(V2(R(x) + R(0.5), py), fc.geom) * ndc_scale2;
           if (d > blur2) continue;
           R D, Dc;
@@ -241,7 +254,8 @@ struct SoftRasterCpu<R>::Impl {
         for (int y = ya; y <= yb; ++y) {
           const R* grow = g + (y - y0) * TILE - x0;
           const R py = R(y) + R(0.5);
-          for (int x = xa; x <= xb; ++x) {
+          const auto [sa, sb] = span_in(fc, py, xa, xb);
+          for (int x = sa; x <= sb; ++x) {
             if (grow[x] == R(0)) continue;  // an inactive pixel adds nothing
             const V2 p(R(x) + R(0.5), py);
             const auto hit = nearest_edge(p, fc.geom);
