@@ -10,5 +10,6 @@ int cmd_silhouette(const std::vector<std::string>& args);
 int cmd_bench(const std::vector<std::string>& args);
 int cmd_inspect(const std::vector<std::string>& args);         // src/app/cmd_inspect.cpp
 int cmd_import_partnet(const std::vector<std::string>& args);  // src/app/cmd_import_partnet.cpp
+int cmd_synth(const std::vector<std::string>& args);           // src/app/cmd_synth.cpp
 
 }  // namespace hoifit::app

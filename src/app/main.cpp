@@ -19,6 +19,7 @@ commands:
   inspect VIDEO_DIR [--cad D]  what a D3D-HOI video folder holds, and every problem in it
   import-partnet SRC --category C --out CAD_ROOT
                                convert a raw PartNet-Mobility model to the processed layout
+  synth --out DIR              write a synthetic benchmark in the D3D-HOI layout
   bench raster                 renderer throughput, CPU and Vulkan
 
 Run `hoifit <command> --help` for its options.
@@ -40,6 +41,7 @@ int main(int argc, char** argv) {
     if (command == "bench") return hoifit::app::cmd_bench(args);
     if (command == "inspect") return hoifit::app::cmd_inspect(args);
     if (command == "import-partnet") return hoifit::app::cmd_import_partnet(args);
+    if (command == "synth") return hoifit::app::cmd_synth(args);
     if (command == "--version") {
       std::puts("hoifit 0.1.0");
       return 0;

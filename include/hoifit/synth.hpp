@@ -1,0 +1,134 @@
+// hoifit: synthetic D3D-HOI videos (issue 4 §3, "Scenes and output").
+//
+// A scene is one procedural CAD model (synth_cad.hpp), one movable part, one hand and one
+// contact vertex, seen by a 1280x720 pinhole camera (focal 1000-1500 px, principal point at
+// the centre). The object stands 150-300 cm away, turned within +-60 degrees of facing the
+// camera, with a small pitch and roll, scaled to the real size of its category. Its part
+// moves: still, opening (revolute 40-100 degrees, prismatic 20-40 cm, within the limits),
+// sometimes partly closing, still. A Mannequin (synth_person.hpp) stands in front of the
+// object's front face, faces it, and keeps its palm on the posed contact vertex while the
+// part moves (the interaction frames); before and after, its arms hang relaxed. Its feet
+// are placed per frame (Mannequin::stance_for_reach for that frame's contact position), so
+// it steps along with a swinging door. A motion the person cannot follow (a bottom-hinged
+// door whose handle sinks towards the floor, a low drawer) is shrunk by 10 % steps until
+// the palm reaches the contact on every interaction frame, which may take it below the
+// ranges above. The object's pitch is 0.05-0.25 rad (seen from slightly above), roll
+// within +-0.05 rad; the person's floor is perpendicular to the object's up and lies at
+// its bottom (laptops and microwaves stand on a 75 / 90 cm table above it).
+//
+// Everything is in the OpenCV camera frame in cm (pose.hpp). The object's pose is
+// V = R Psi(s ⊙ F v) + x with R = Rx(pitch) Ry(yaw) Rz(roll) (REFERENCE.md §2).
+//
+// Output (write_synth_video), the D3D-HOI layout that load_video reads (REFERENCE.md §1):
+//   3d_info.txt               14 lines: 3 headers, pitch, yaw, roll (rad), translation x, y,
+//                             z (m), dimensions x y z (cm), CAD id, part id, fx, fy
+//   jointstate.txt            per frame: degrees (revolute) or cm (prismatic)
+//   frames/NNNN.jpg           a shaded render of object and person (flat colours, Lambert)
+//   gt_mask/NNNN_object_mask.npy  uint8 256x256 hard silhouette of the object in the frame
+//                             padded to a 1280 square (rows at offset 280), 1/5 scale;
+//                             d3d: boundary pixels flipped at random (mask_flip_probability)
+//   smplv2d/NNNN.npy          V x 2 float32: the person's vertices projected, full-res pixels
+//   smplmesh/NNNN.obj         the person in reference units (to_reference_units)
+//   joints3d/NNNN.npy         49 x 3 float32 in the same units; a frame without a detected
+//                             person (d3d preset, occasionally) gets 147 values, shape (147,)
+//                             (the person is still drawn in its frame and in smplv2d/smplmesh)
+//   body.json                 Mannequin::body_json
+// The scene's numbers are rounded as 3d_info.txt and jointstate.txt store them (9 and 6
+// decimals) when it is drawn, so the masks and frames agree exactly with those files.
+//
+// The CAD ids of 3d_info.txt are unsigned integers, so write_synth_dataset writes the
+// models under numeric ids: synth_cad_numeric_id (1000 * (category index + 1) + model
+// number, e.g. the first dishwasher is "1001").
+//
+// Determinism: a scene is a pure function of (category, video index, options); all random
+// numbers come from a splitmix64 stream seeded with (seed, category, video index), and the
+// files are written in a fixed order, so the same seed gives the same bytes.
+#pragma once
+#include <array>
+#include <cstdint>
+#include <filesystem>
+#include <optional>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include "hoifit/model.hpp"
+#include "hoifit/pose.hpp"
+#include "hoifit/synth_person.hpp"
+
+namespace hoifit {
+
+enum class SynthPreset {
+  Clean,  // no noise: palm on the contact vertex, person 175 cm, exact 2D vertices
+  D3d,    // like estimated inputs: 2D noise ~3 px, palm 3-8 cm off, height 155-190 cm,
+          // facing jitter ~10 degrees, an occasional frame without a detected person
+};
+
+struct SynthOptions {
+  SynthPreset preset = SynthPreset::D3d;
+  std::vector<std::string> categories;  // empty: all nine
+  uint32_t videos = 1;                  // per category
+  uint32_t frames = 0;                  // per video; 0: random in 20..40
+  uint64_t seed = 1;
+};
+
+// Image geometry shared by every synthetic video.
+inline constexpr int kSynthWidth = 1280, kSynthHeight = 720;
+inline constexpr int kSynthMaskSize = 256;  // 1280 / 5
+
+struct SynthScene {
+  std::string category;
+  std::string video_name;  // "<prefix>-NNNN", e.g. "b005-0001"
+  uint32_t model_index = 0;  // into make_category_models(category)
+  uint32_t part = 0;         // the moving part (index of its joint)
+  Hand hand = Hand::Right;
+  uint32_t contact_vertex = 0;  // merged vertex index on that part
+
+  double focal = 1000;  // fx = fy, full-resolution pixels; cx, cy = image centre
+  double pitch = 0, yaw = 0, roll = 0;  // radians
+  ObjectPose pose;                      // r6, x (cm), s; theta all 0 (the rest pose)
+  std::array<double, 3> dimensions_cm{};  // the scaled model's box, s ⊙ extent
+  double table_cm = 0;  // the object stands this far above the person's floor
+
+  std::vector<double> motion;    // per frame, radians (revolute) or cm (prismatic)
+  std::vector<bool> interacting;  // per frame: the hand holds the contact vertex
+
+  double height_cm = 175;
+  std::array<double, 3> palm_offset_cm{};  // palm target minus contact vertex (d3d)
+  double facing_jitter = 0;                // radians added to the person's yaw
+  std::vector<bool> detected;              // per frame: joints3d holds the 49 joints
+  double vertex_noise_px = 0;              // sigma of the 2D vertex noise (d3d: 3 px)
+  // Probability that a gt_mask pixel on the silhouette's boundary (a 4-neighbour differs)
+  // is flipped: about a pixel of boundary noise (d3d: 0.3).
+  double mask_flip_probability = 0;
+  uint64_t noise_seed = 0;                 // for the 2D vertex noise
+};
+
+// The video name prefix of a category (REFERENCE.md §1), e.g. "b005" for refrigerator.
+std::string_view synth_video_prefix(std::string_view category);
+// The numeric CAD id a synthetic model is written under (see above).
+std::string synth_cad_numeric_id(std::string_view category, uint32_t model_index);
+
+// Draws scene `video_index` (0-based) of a category. `models` is
+// make_category_models(category). Throws Error (BadInput) for an unknown category.
+SynthScene make_synth_scene(const std::vector<ArticulatedModel>& models,
+                            std::string_view category, uint32_t video_index,
+                            const SynthOptions& options);
+
+// The object pose of frame t (the rest pose with the part moved by motion[t]).
+ObjectPose synth_object_pose(const ArticulatedModel& model, const SynthScene& scene,
+                             std::size_t frame);
+// The person's pose at frame t, in the camera frame (cm).
+PersonPose synth_person_pose(const ArticulatedModel& model, const SynthScene& scene,
+                             std::size_t frame);
+
+// Writes one video folder (created if needed; every file written atomically).
+void write_synth_video(const std::filesystem::path& dir, const ArticulatedModel& model,
+                       const SynthScene& scene, const Mannequin& mannequin);
+
+// Writes out/videos/<category>/<video>/ for options.videos videos of each category and
+// out/cad/<category>/<numeric id>/ for every model of those categories. Returns the number
+// of videos written.
+std::size_t write_synth_dataset(const std::filesystem::path& out, const SynthOptions& options);
+
+}  // namespace hoifit

@@ -1,0 +1,68 @@
+// `hoifit synth`: writes a synthetic benchmark in the D3D-HOI layout (synth.hpp).
+#include <cstdio>
+#include <filesystem>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include "app/args.hpp"
+#include "app/commands.hpp"
+#include "hoifit/error.hpp"
+#include "hoifit/synth.hpp"
+#include "hoifit/synth_cad.hpp"
+
+namespace hoifit::app {
+
+namespace {
+const char* kHelp = R"(usage: hoifit synth --out DIR [--preset clean|d3d] [--categories LIST|all]
+                    [--videos N] [--frames N] [--seed S]
+Writes DIR/videos/<category>/<video>/ (the D3D-HOI layout: 3d_info.txt, jointstate.txt,
+frames/, gt_mask/, smplv2d/, smplmesh/, joints3d/, body.json) and DIR/cad/<category>/<id>/
+(every procedural model of the categories used, under numeric ids).
+  --preset      clean: no noise, person 175 cm; d3d (default): noisy like estimated inputs
+  --categories  comma-separated category names, or all (default)
+  --videos      videos per category (default 1)
+  --frames      frames per video (default: random in 20..40)
+  --seed        random seed (default 1); the same seed gives the same bytes
+)";
+}  // namespace
+
+int cmd_synth(const std::vector<std::string>& argv) {
+  Args args(argv, {"out", "preset", "categories", "videos", "frames", "seed"}, {"help"});
+  if (args.has("help")) {
+    std::fputs(kHelp, stdout);
+    return 0;
+  }
+  const std::filesystem::path out = args.required("out");
+  SynthOptions options;
+  const std::string preset = args.str("preset", "d3d");
+  if (preset == "clean")
+    options.preset = SynthPreset::Clean;
+  else if (preset == "d3d")
+    options.preset = SynthPreset::D3d;
+  else
+    throw bad_input("--preset must be clean or d3d, not '" + preset + "'");
+  const std::string list = args.str("categories", "all");
+  if (list != "all") {
+    std::stringstream stream(list);
+    std::string name;
+    const std::vector<std::string> known = synth_categories();
+    while (std::getline(stream, name, ',')) {
+      if (name.empty()) continue;
+      bool found = false;
+      for (const auto& k : known) found = found || k == name;
+      if (!found) throw bad_input("--categories: unknown category '" + name + "'");
+      options.categories.push_back(name);
+    }
+    if (options.categories.empty()) throw bad_input("--categories: no category given");
+  }
+  options.videos = uint32_t(args.integer("videos", 1, 1, 10000));
+  options.frames = uint32_t(args.integer("frames", 0, 4, 1000));
+  if (!args.has("frames")) options.frames = 0;
+  options.seed = uint64_t(args.integer("seed", 1, 0, 9007199254740991L));
+  const std::size_t written = write_synth_dataset(out, options);
+  std::printf("wrote %zu videos to %s\n", written, (out / "videos").string().c_str());
+  return 0;
+}
+
+}  // namespace hoifit::app
