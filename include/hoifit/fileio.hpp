@@ -40,6 +40,10 @@ std::string quote_excerpt(std::string_view text, std::size_t max_chars = 32);
 // ("f01", "f1") fall back to plain byte order, so the order is total.
 bool natural_less(std::string_view a, std::string_view b);
 
+// Throws bad_input "<dir>: no such directory" / "cannot list (...)" / "not a directory"
+// unless dir is a directory that can be listed.
+void require_directory(const std::filesystem::path& dir);
+
 // The regular files (symbolic links followed) directly in `dir` whose names end with
 // `suffix`, as dir / name, in natural_less order of the names. Errors: "no such directory",
 // "not a directory", "cannot list (...)".

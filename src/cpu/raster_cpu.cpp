@@ -119,6 +119,19 @@ struct SoftRasterCpu<R>::Impl {
 
   static V4 intrinsics(const RasterItem& it) { return V4(it.K[0], it.K[1], it.K[2], it.K[3]); }
 
+  // Runs fn(first, n) over the items in chunks of n, after stage A for the chunk's items (into
+  // work[0..n)); chunks bound the scratch memory.
+  template <class Fn>
+  void for_chunks(const std::vector<RasterItem>& items, const R* vertices, Fn&& fn) {
+    const size_t chunk = std::max<size_t>(64, size_t(pool.size()) * 8);
+    if (work.size() < std::min(chunk, items.size())) work.resize(std::min(chunk, items.size()));
+    for (size_t first = 0; first < items.size(); first += chunk) {
+      const size_t n = std::min(chunk, items.size() - first);
+      pool.parallel_for(n, [&](size_t i) { setup_item(items[first + i], vertices, work[i]); });
+      fn(first, n);
+    }
+  }
+
   // Stage A.
   void setup_item(const RasterItem& it, const R* vertices, Work<R>& w) {
     const RasterModel& model = scene->models[it.model];
@@ -341,12 +354,7 @@ SoftOutput<R> SoftRasterCpu<R>::render(const std::vector<RasterItem>& items, con
   const size_t pixels = size_t(scene.width) * scene.height;
   if (o.silhouette) out.silhouette.assign(items.size() * pixels, 0.0f);
   const size_t tiles = size_t(m.tiles_x) * m.tiles_y;
-  // Items in chunks, to bound the scratch memory.
-  const size_t chunk = std::max<size_t>(64, size_t(m.pool.size()) * 8);
-  if (m.work.size() < std::min(chunk, items.size())) m.work.resize(std::min(chunk, items.size()));
-  for (size_t first = 0; first < items.size(); first += chunk) {
-    const size_t n = std::min(chunk, items.size() - first);
-    m.pool.parallel_for(n, [&](size_t i) { m.setup_item(items[first + i], vertices, m.work[i]); });
+  m.for_chunks(items, vertices, [&](size_t first, size_t n) {
     m.pool.parallel_for(n * tiles, [&](size_t job) {
       const size_t i = job / tiles;
       float* sil = o.silhouette ? out.silhouette.data() + (first + i) * pixels : nullptr;
@@ -361,7 +369,7 @@ SoftOutput<R> SoftRasterCpu<R>::render(const std::vector<RasterItem>& items, con
       for (uint64_t p : m.work[i].tile_pairs) out.pairs += p;
       for (uint64_t p : m.work[i].tile_within) out.pairs_within += p;
     }
-  }
+  });
   return out;
 }
 
@@ -458,11 +466,7 @@ HardResult SoftRasterCpu<R>::render_hard(const std::vector<RasterItem>& items, c
   out.coverage.assign(items.size() * pixels, 0);
   out.face.assign(items.size() * pixels, -1);
   out.depth.assign(items.size() * pixels, std::numeric_limits<float>::infinity());
-  const size_t chunk = std::max<size_t>(64, size_t(m.pool.size()) * 8);
-  if (m.work.size() < std::min(chunk, items.size())) m.work.resize(std::min(chunk, items.size()));
-  for (size_t first = 0; first < items.size(); first += chunk) {
-    const size_t n = std::min(chunk, items.size() - first);
-    m.pool.parallel_for(n, [&](size_t i) { m.setup_item(items[first + i], vertices, m.work[i]); });
+  m.for_chunks(items, vertices, [&](size_t first, size_t n) {
     m.pool.parallel_for(n * tiles, [&](size_t job) {
       const size_t i = job / tiles;
       const Work<R>& w = m.work[i];
@@ -493,7 +497,7 @@ HardResult SoftRasterCpu<R>::render_hard(const std::vector<RasterItem>& items, c
           }
         }
     });
-  }
+  });
   return out;
 }
 

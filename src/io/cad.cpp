@@ -398,11 +398,8 @@ void write_cad_model(const fs::path& root, const ArticulatedModel& model) {
 std::vector<std::string> list_cad_models(const fs::path& root, std::string_view category) {
   const fs::path dir = root / category;
   const std::string name = dir.string();
+  require_directory(dir);
   std::error_code ec;
-  const fs::file_status status = fs::status(dir, ec);
-  if (status.type() == fs::file_type::not_found) throw bad_input(name + ": no such directory");
-  if (ec) throw bad_input(name + ": cannot list (" + ec.message() + ")");
-  if (!fs::is_directory(status)) throw bad_input(name + ": not a directory");
 
   std::vector<std::string> ids;
   fs::directory_iterator it(dir, ec);

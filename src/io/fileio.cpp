@@ -203,13 +203,19 @@ bool natural_less(std::string_view a, std::string_view b) {
   return c != 0 ? c < 0 : a < b;
 }
 
-std::vector<fs::path> list_files(const fs::path& dir, std::string_view suffix) {
+void require_directory(const fs::path& dir) {
   const std::string name = dir.string();
   std::error_code ec;
   const fs::file_status status = fs::status(dir, ec);
   if (status.type() == fs::file_type::not_found) throw bad_input(name + ": no such directory");
   if (ec) throw bad_input(name + ": cannot list (" + ec.message() + ")");
   if (!fs::is_directory(status)) throw bad_input(name + ": not a directory");
+}
+
+std::vector<fs::path> list_files(const fs::path& dir, std::string_view suffix) {
+  const std::string name = dir.string();
+  require_directory(dir);
+  std::error_code ec;
 
   std::vector<std::string> names;
   fs::directory_iterator it(dir, ec);
