@@ -97,9 +97,10 @@ void main() {
       if (misses(r, block)) continue;  // uniform in the subgroup
       FaceGeom g = staged(j);
       bool column = px >= r.x && px <= r.z;
-      [[unroll]] for (uint k = 0u; k < PIX; ++k) {
-        int py = py0 + int(k);
-        if (py < r.y || py > r.w) continue;  // uniform: the subgroup shares its rows
+      int k0 = clamp(r.y - py0, 0, int(PIX));
+      int k1 = clamp(r.w - py0 + 1, 0, int(PIX));
+      for (int k = k0; k < k1; ++k) {  // only the face's rows (uniform in the subgroup)
+        int py = py0 + k;
         vec2 p = vec2(float(px) + 0.5, float(py) + 0.5);
         float d = signed_distance2(p, g) * P.ndc_scale2;
         float D;
@@ -158,9 +159,10 @@ void main() {
       if (!misses(r, block)) {  // uniform in the subgroup
         FaceGeom geom = staged(j);
         bool column = px >= r.x && px <= r.z;
-        [[unroll]] for (uint k = 0u; k < PIX; ++k) {
-          int py = py0 + int(k);
-          if (py < r.y || py > r.w) continue;  // uniform: the subgroup shares its rows
+        int k0 = clamp(r.y - py0, 0, int(PIX));
+        int k1 = clamp(r.w - py0 + 1, 0, int(PIX));
+        for (int k = k0; k < k1; ++k) {  // only the face's rows (uniform in the subgroup)
+          int py = py0 + k;
           vec2 p = vec2(float(px) + 0.5, float(py) + 0.5);
           EdgeHit h = nearest_edge(p, geom);
           float d = signed_distance2(h) * P.ndc_scale2;

@@ -380,27 +380,50 @@ TEST(RasterEdgeCases, LargeBatchIsSplitAndBinsGrow) {
   expect_parity(g, cpu->render({item_at(0, 64, 64)}, big, so));
 }
 
-TEST(RasterEdgeCases, TooManyFacesOnOneTileIsRefusedOnVulkan) {
-  // 30001 small triangles all over one pixel: the CPU path renders it, the Vulkan path
-  // (whose lanes loop over a tile's faces, see raster_vk.cpp) refuses it clearly.
-  const uint32_t N = 30001;
+// N small triangles of 16 x 16 pixels, all on one tile, jittered so no two coincide.
+std::shared_ptr<RasterScene> faces_on_one_tile(uint32_t N, std::vector<float>& v) {
   std::vector<std::array<uint32_t, 3>> tris;
-  std::vector<float> v;
+  std::mt19937 rng(5);
+  std::uniform_real_distribution<double> j(-1.0, 1.0);
   for (uint32_t f = 0; f < N; ++f) {
     tris.push_back({3 * f, 3 * f + 1, 3 * f + 2});
-    push_pixel_vertex(v, 0.2, 0.2, 1, 1);
-    push_pixel_vertex(v, 0.8, 0.3, 1, 1);
-    push_pixel_vertex(v, 0.4, 0.9, 1, 1);
+    push_pixel_vertex(v, 3 + j(rng), 3 + j(rng), 16, 16);
+    push_pixel_vertex(v, 13 + j(rng), 5 + j(rng), 16, 16);
+    push_pixel_vertex(v, 6 + j(rng), 13 + j(rng), 16, 16);
   }
-  auto scene = one_model_scene(1, 1, 3 * N, tris);
-  scene->masks.push_back({1.0f});
+  auto scene = one_model_scene(16, 16, 3 * N, tris);
+  scene->masks.push_back(disc_mask(16, 16, 8, 8, 5));
+  return scene;
+}
+
+TEST(RasterEdgeCases, DenseTileMatchesCpuBelowLavapipesCap) {
+  // 3300 faces on one tile: just below the faces-per-tile cap that keeps raster_soft clear of
+  // llvmpipe's loop limit; a truncated loop would show here as a wrong energy or gradient.
+  std::vector<float> v;
+  auto scene = faces_on_one_tile(3300, v);
+  auto cpu = make_cpu_rasterizer();
+  auto vk = vulkan_rasterizer();
+  cpu->set_scene(scene);
+  vk->set_scene(scene);
+  RasterOptions o;
+  o.silhouette = true;
+  expect_parity(vk->render({item_at(0, 16, 16)}, v, o), cpu->render({item_at(0, 16, 16)}, v, o),
+                2e-3, 1e-4);
+}
+
+TEST(RasterEdgeCases, TooManyFacesOnOneTileIsRefusedOnLavapipe) {
+  // 3401 faces on one tile: the CPU path renders it, lavapipe (whose lanes loop over a tile's
+  // faces, past its loop cap: see raster_vk.cpp) refuses it clearly.
+  std::vector<float> v;
+  auto scene = faces_on_one_tile(3401, v);
   auto cpu = make_cpu_rasterizer();
   cpu->set_scene(scene);
-  EXPECT_TRUE(std::isfinite(cpu->render({item_at(0, 1, 1)}, v, {}).energy[0]));
+  EXPECT_TRUE(std::isfinite(cpu->render({item_at(0, 16, 16)}, v, {}).energy[0]));
   auto vk = vulkan_rasterizer();
+  if (vk->name().find("llvmpipe") == std::string::npos) GTEST_SKIP() << "not lavapipe";
   vk->set_scene(scene);
   try {
-    vk->render({item_at(0, 1, 1)}, v, {});
+    vk->render({item_at(0, 16, 16)}, v, {});
     FAIL() << "accepted";
   } catch (const Error& e) {
     EXPECT_EQ(e.kind(), ErrorKind::BadInput);

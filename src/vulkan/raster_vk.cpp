@@ -37,7 +37,10 @@ using vk::Buffer;
 using vk::Memory;
 
 constexpr uint64_t kScratchBudget = 768ull << 20;  // all per-item scratch of a submission
-constexpr uint32_t kMaxFacesPerTile = 30000;       // see bins_fit()
+// llvmpipe leaves a loop after 65535 iterations per invocation (in all of its loops
+// together): a raster_soft lane iterates up to ~19 times per face of its tile (face loop and
+// row loop, forward and backward), so lavapipe gets at most this many faces per tile.
+constexpr uint32_t kMaxFacesPerTileLlvmpipe = 3400;
 
 uint32_t ceil_div(uint64_t a, uint64_t b) { return uint32_t((a + b - 1) / b); }
 
@@ -54,6 +57,7 @@ class VulkanRasterizer final : public Rasterizer {
                   "renderer: " + info.name +
                       " lacks subgroup arithmetic in compute shaders (subgroup size " +
                       std::to_string(info.subgroup_size) + "); use --backend cpu");
+    llvmpipe_ = info.driver.find("llvmpipe") != std::string::npos;
     rec_ = std::make_unique<vk::Recorder>(ctx_);
     const char* profile = std::getenv("HOIFIT_PROFILE");
     profile_ = profile && std::string(profile) == "1";
@@ -326,12 +330,12 @@ class VulkanRasterizer final : public Rasterizer {
     }
     // A lane of raster_soft loops over its tile's faces: keep it clear of llvmpipe's
     // per-invocation loop cap (see above) rather than return wrong results.
-    if (largest_tile > kMaxFacesPerTile)
+    if (llvmpipe_ && largest_tile > kMaxFacesPerTileLlvmpipe)
       throw Error(ErrorKind::BadInput,
                   "renderer: " + std::to_string(largest_tile) +
-                      " faces fall on one 16x16 tile, more than the Vulkan path handles (" +
-                      std::to_string(kMaxFacesPerTile) +
-                      "); use a larger mask, a simpler mesh or --backend cpu");
+                      " faces fall on one 16x16 tile, more than lavapipe handles (" +
+                      std::to_string(kMaxFacesPerTileLlvmpipe) +
+                      "); use a larger mask, a simpler mesh, a GPU or --backend cpu");
     if (need <= bin_capacity_) return true;
     bin_capacity_ = need + need / 4 + 256;
     if (stats) ++stats->bin_regrows;
@@ -450,6 +454,7 @@ class VulkanRasterizer final : public Rasterizer {
   uint32_t vertex_stride_ = 1;
   uint32_t bin_capacity_ = 4096;
   bool profile_ = false;
+  bool llvmpipe_ = false;  // Mesa's CPU driver, with its loop cap
   // Scene data (device memory).
   Buffer models_, faces_, adjacency_, masks_;
   // Per call.
