@@ -1,5 +1,6 @@
 // Checks and constants shared by both renderer backends.
 #include <cmath>
+#include <limits>
 #include <string>
 
 #include "core/raster_common.hpp"
@@ -101,6 +102,14 @@ std::vector<uint8_t> finite_items(const std::vector<RasterItem>& items,
       }
   }
   return ok;
+}
+
+HardResult empty_hard_result(size_t items, size_t pixels) {
+  HardResult out;
+  out.coverage.assign(items * pixels, 0);
+  out.face.assign(items * pixels, -1);
+  out.depth.assign(items * pixels, std::numeric_limits<float>::infinity());
+  return out;
 }
 
 }  // namespace hoifit

@@ -20,4 +20,7 @@ ModelAdjacency build_adjacency(const RasterModel& model);
 std::vector<uint8_t> finite_items(const std::vector<RasterItem>& items,
                                   const std::vector<float>& vertices, const RasterScene& scene);
 
+// A HardResult for `pixels` pixels of each of `items` items, with nothing covered.
+HardResult empty_hard_result(size_t items, size_t pixels);
+
 }  // namespace hoifit

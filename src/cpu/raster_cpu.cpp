@@ -462,10 +462,7 @@ HardResult SoftRasterCpu<R>::render_hard(const std::vector<RasterItem>& items, c
   const RasterScene& scene = *m.scene;
   const size_t pixels = size_t(scene.width) * scene.height;
   const size_t tiles = size_t(m.tiles_x) * m.tiles_y;
-  HardResult out;
-  out.coverage.assign(items.size() * pixels, 0);
-  out.face.assign(items.size() * pixels, -1);
-  out.depth.assign(items.size() * pixels, std::numeric_limits<float>::infinity());
+  HardResult out = empty_hard_result(items.size(), pixels);
   m.for_chunks(items, vertices, [&](size_t first, size_t n) {
     m.pool.parallel_for(n * tiles, [&](size_t job) {
       const size_t i = job / tiles;

@@ -139,10 +139,7 @@ class VulkanRasterizer final : public Rasterizer {
     hard.loss = LossKind::None;
     check(items, vertices, hard);
     const size_t pixels = size_t(scene_->width) * scene_->height;
-    HardResult out;
-    out.coverage.assign(items.size() * pixels, 0);
-    out.face.assign(items.size() * pixels, -1);
-    out.depth.assign(items.size() * pixels, std::numeric_limits<float>::infinity());
+    HardResult out = empty_hard_result(items.size(), pixels);
     const uint32_t batch = sub_batch_size(false, true);
     for (size_t first = 0; first < items.size(); first += batch) {
       const uint32_t n = uint32_t(std::min<size_t>(batch, items.size() - first));
