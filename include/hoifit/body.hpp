@@ -29,6 +29,9 @@
 
 namespace hoifit {
 
+// The hand that touches the object (its palm vertex: BodyLayout::left_palm / right_palm).
+enum class Hand { Left, Right };
+
 // Joint indices the body directions are computed from (REFERENCE.md §2; the numbers are
 // SPIN's 49-joint order):
 //   facing normal = (right_shoulder - left_hip) x (left_shoulder - right_hip), flipped to

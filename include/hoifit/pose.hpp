@@ -88,6 +88,24 @@ std::vector<float> pose_vertices(const ArticulatedModel& model, const ObjectPose
 ObjectPose pose_vjp(const ArticulatedModel& model, const ObjectPose& pose,
                     std::span<const float> grad_vertices);
 
+// A full-resolution pinhole camera: u = fx X / Z + cx, v = fy Y / Z + cy (pixels).
+struct PinholeCamera {
+  double fx = 1, fy = 1, cx = 0, cy = 0;
+};
+
+// pose_vertices, also returning the sums over all vertices of the projected u and v
+// (computed in double from the double-precision posed vertices; the optimiser's
+// mask-centre term).
+std::array<double, 2> pose_vertices_projected(const ArticulatedModel& model,
+                                              const ObjectPose& pose, const PinholeCamera& camera,
+                                              std::span<float> out);
+// pose_vjp where every vertex's gradient is grad_vertices[i] + du dU_i/dV_i + dv dV_i/dV_i
+// (U_i, V_i its projection by `camera`; du, dv = dE/d(sum U), dE/d(sum V)): the renderer's
+// gradient and the mask-centre term's in one pass, the latter in double.
+ObjectPose pose_vjp(const ArticulatedModel& model, const ObjectPose& pose,
+                    std::span<const float> grad_vertices, const PinholeCamera& camera, double du,
+                    double dv);
+
 // One posed vertex in double (contact vertices, tests).
 Vec3d pose_vertex(const ArticulatedModel& model, const ObjectPose& pose, uint32_t vertex);
 // dV/dp for one vertex: one column dV/dp_j per parameter, in the pack_pose layout.

@@ -69,8 +69,6 @@ inline constexpr std::uint32_t kRightAnkle = 25, kRightKnee = 26, kRightHip = 27
                                kRightEye = 46, kLeftEar = 47, kRightEar = 48;
 }  // namespace spin
 
-enum class Hand { Left, Right };
-
 struct PersonPose {
   double height_cm = 175.0;                          // 100 to 250
   std::array<double, 3> floor_position_cm{0, 0, 0};  // floor point midway between the ankles

@@ -20,6 +20,10 @@ commands:
   import-partnet SRC --category C --out CAD_ROOT
                                convert a raw PartNet-Mobility model to the processed layout
   synth --out DIR              write a synthetic benchmark in the D3D-HOI layout
+  fit VIDEO --cad D --out O    fit one video: the batched search over every combination
+  batch DATA --cad D --out O   fit every video of a dataset (--shard I/N, --resume)
+  render RESULT_DIR --video V  pictures of a fit (--cad D --out O): overlays, plots, mp4
+  eval OUT_DIR --data DATA     the paper's metrics of the results (--format md|csv|json)
   bench raster                 renderer throughput, CPU and Vulkan
 
 Run `hoifit <command> --help` for its options.
@@ -42,6 +46,10 @@ int main(int argc, char** argv) {
     if (command == "inspect") return hoifit::app::cmd_inspect(args);
     if (command == "import-partnet") return hoifit::app::cmd_import_partnet(args);
     if (command == "synth") return hoifit::app::cmd_synth(args);
+    if (command == "fit") return hoifit::app::cmd_fit(args);
+    if (command == "batch") return hoifit::app::cmd_batch(args);
+    if (command == "render") return hoifit::app::cmd_render(args);
+    if (command == "eval") return hoifit::app::cmd_eval(args);
     if (command == "--version") {
       std::puts("hoifit 0.1.0");
       return 0;

@@ -203,17 +203,8 @@ Mat3d rotation_about_axis(const Vec3d& axis, double angle) {
 }
 
 void pose_vertices(const ArticulatedModel& model, const ObjectPose& pose, std::span<float> out) {
-  check_theta(model, pose, "pose_vertices");
-  check_span(model, out.size(), "pose_vertices");
-  const Mat3d rotation = rotation_from_6d(pose.r6);
-  for (const Part& part : model.parts) {
-    const PartMotion motion = part_motion(model, pose, part);
-    for (uint32_t v = part.vertex_begin; v < part.vertex_end; ++v) {
-      const Vec3d posed =
-          add(mul(rotation, apply_motion(motion, pose.s, vertex_position(model, v))), pose.x);
-      for (int i = 0; i < 3; ++i) out[3 * v + i] = static_cast<float>(posed[i]);
-    }
-  }
+  // The projected sums are a by-product (two divisions per vertex); they are dropped.
+  pose_vertices_projected(model, pose, PinholeCamera{}, out);
 }
 
 std::vector<float> pose_vertices(const ArticulatedModel& model, const ObjectPose& pose) {
@@ -222,8 +213,12 @@ std::vector<float> pose_vertices(const ArticulatedModel& model, const ObjectPose
   return out;
 }
 
-ObjectPose pose_vjp(const ArticulatedModel& model, const ObjectPose& pose,
-                    std::span<const float> grad_vertices) {
+namespace {
+
+// pose_vjp, with an optional projected-sum gradient added to every vertex's (see pose.hpp).
+ObjectPose pose_vjp_impl(const ArticulatedModel& model, const ObjectPose& pose,
+                         std::span<const float> grad_vertices, const PinholeCamera* camera,
+                         double du, double dv) {
   check_theta(model, pose, "pose_vjp");
   check_span(model, grad_vertices.size(), "pose_vjp");
   const Mat3d rotation = rotation_from_6d(pose.r6);
@@ -240,9 +235,17 @@ ObjectPose pose_vjp(const ArticulatedModel& model, const ObjectPose& pose,
     Mat3d sum_h_d{};
     Vec3d sum_w_cross_h{};
     for (uint32_t v = part.vertex_begin; v < part.vertex_end; ++v) {
-      const Vec3d g{grad_vertices[3 * v], grad_vertices[3 * v + 1], grad_vertices[3 * v + 2]};
+      Vec3d g{grad_vertices[3 * v], grad_vertices[3 * v + 1], grad_vertices[3 * v + 2]};
       const Vec3d c = vertex_position(model, v);
       const Vec3d q = apply_motion(motion, pose.s, c);
+      if (camera != nullptr) {
+        // u = fx X / Z + cx, v = fy Y / Z + cy.
+        const Vec3d posed = add(mul(rotation, q), pose.x);
+        const double inv_z = 1.0 / posed[2];
+        g[0] += du * camera->fx * inv_z;
+        g[1] += dv * camera->fy * inv_z;
+        g[2] -= (du * camera->fx * posed[0] + dv * camera->fy * posed[1]) * inv_z * inv_z;
+      }
       const Vec3d h = mul_transposed(rotation, g);
       grad.x = add(grad.x, g);
       add_outer(grad_rotation, g, q);
@@ -267,6 +270,39 @@ ObjectPose pose_vjp(const ArticulatedModel& model, const ObjectPose& pose,
   }
   grad.r6 = rotation_6d_vjp(pose.r6, grad_rotation);
   return grad;
+}
+
+}  // namespace
+
+ObjectPose pose_vjp(const ArticulatedModel& model, const ObjectPose& pose,
+                    std::span<const float> grad_vertices) {
+  return pose_vjp_impl(model, pose, grad_vertices, nullptr, 0.0, 0.0);
+}
+
+ObjectPose pose_vjp(const ArticulatedModel& model, const ObjectPose& pose,
+                    std::span<const float> grad_vertices, const PinholeCamera& camera, double du,
+                    double dv) {
+  return pose_vjp_impl(model, pose, grad_vertices, &camera, du, dv);
+}
+
+std::array<double, 2> pose_vertices_projected(const ArticulatedModel& model,
+                                              const ObjectPose& pose, const PinholeCamera& camera,
+                                              std::span<float> out) {
+  check_theta(model, pose, "pose_vertices");
+  check_span(model, out.size(), "pose_vertices");
+  const Mat3d rotation = rotation_from_6d(pose.r6);
+  std::array<double, 2> sums{0.0, 0.0};
+  for (const Part& part : model.parts) {
+    const PartMotion motion = part_motion(model, pose, part);
+    for (uint32_t v = part.vertex_begin; v < part.vertex_end; ++v) {
+      const Vec3d posed =
+          add(mul(rotation, apply_motion(motion, pose.s, vertex_position(model, v))), pose.x);
+      for (int i = 0; i < 3; ++i) out[3 * v + i] = static_cast<float>(posed[i]);
+      sums[0] += camera.fx * posed[0] / posed[2] + camera.cx;
+      sums[1] += camera.fy * posed[1] / posed[2] + camera.cy;
+    }
+  }
+  return sums;
 }
 
 Vec3d pose_vertex(const ArticulatedModel& model, const ObjectPose& pose, uint32_t vertex) {

@@ -119,7 +119,9 @@ std::vector<double> draw_schedule(Random& rng, uint32_t frames, double open_to,
         open_to + (close_to - open_to) * smoothstep(double(i + 1) / close);
   const double end = motion[still + open + close - 1];
   for (uint32_t t = still + open + close; t < n; ++t) motion[t] = end;
-  first = still;
+  // The hand is on the part from the last still frame (it grabs, then pulls) to the last
+  // moving one: the frames t and t+1 of every change, the reference's interaction frames.
+  first = still - 1;
   last = still + open + close - 1;
   return motion;
 }

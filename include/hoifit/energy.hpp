@@ -1,0 +1,173 @@
+// hoifit: the D3D-HOI energy of a combination (REFERENCE.md §4), evaluated for many
+// combinations at once, with analytic gradients.
+//
+// A combination is (CAD model, movable part, hand, contact vertex). Its parameters, in one
+// flat vector (ParamLayout), are those of the reference (REFERENCE.md §2, §5):
+//   r6[6]   object rotation, 6D (first two rows of R, pose.hpp)
+//   xs[3]   object translation / 100 (x = 100 xs cm)
+//   m[3]    per-axis scale multipliers: s = m ⊙ ratio (ratio from the initial size guess)
+//   rc6[6]  contact-curve rotation R_c, 6D
+//   tc[3]   contact-curve offset (5 tc cm)
+//   th[T]   per-frame part motion: radians (revolute) or cm / 100 (prismatic)
+//
+// The terms, with w_* the weights (config.hpp), n = 1 / (0.5 (W + H)) in full-resolution
+// pixels, I the interaction frames, H the frames with a person, T the frame count:
+//   mask     w E_m over all frames and pixels (the renderer, raster.hpp)
+//   facing   w [mean_{I∩H} (1 - cos(f_t, R e_z)) + mean_H (1 - cos(g_t, R (0,-1,0)))]
+//   contact  w n mean_{t ∈ I∩H, k} (R_c P_t + 5 tc - Q_t)_k^2   P_t the posed contact vertex,
+//            Q_t the palm (cm)
+//   center   w n ((y* - ybar)^2 + (x* - xbar)^2), the mean projection of all vertices of all
+//            frames (full-resolution pixels; ybar shifted by the reference's padding offset
+//            (max(W,H) - min(W,H)) / 2 - 1) against the mean box centre of the non-empty
+//            masks; only while iteration <= iterations / 2
+//   range    w mean_t (ReLU(lower - th_t) + ReLU(th_t - upper)), limits as motion.json
+//            stores them (radians; prismatic: model units, compared with the raw th as the
+//            reference does)
+//   depth    w mean_{I∩H} (z_h^t / 100 - xs_z)^2 (DepthMode::Reference: the body's root
+//            against the object's origin, which sit about a metre apart when a person
+//            opens a fridge: the term pulls the object towards the camera, and it shrinks to
+//            keep its silhouette), or, by default (DepthMode::Contact), the palm's depth
+//            against the posed contact vertex's, (Q_t,z - P_t,z)^2 / 100^2: where the hand
+//            touches the object, their depths agree
+//   pitch    w ReLU(-alpha - 0.2)^2, roll: w ReLU(|gamma| - 0.2)^2, (alpha, beta, gamma) the
+//            XYZ Euler angles of R; neither for laptops
+//   smooth   w mean_{t ∈ [0, T-2] \ I} (th_t - th_{t+1})^2
+//   size     w mean_k ReLU(m_k - 0.1)^2; only while iteration > iterations / 2
+// A mean over an empty set is 0 (the reference would give NaN). The human fit is solved
+// before (human.hpp) and is not part of a combination's energy.
+//
+// selection = mask + 0.3 contact + depth + range + smooth + pitch + roll + size + 0.3 facing
+// (weighted; centre and human excluded), the reference's final_loss. Every term is computed
+// at every evaluation; the iteration windows only decide which enter `total` and the gradient.
+#pragma once
+#include <array>
+#include <cstdint>
+#include <memory>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "hoifit/body.hpp"
+#include "hoifit/config.hpp"
+#include "hoifit/human.hpp"
+#include "hoifit/model.hpp"
+#include "hoifit/pose.hpp"
+#include "hoifit/raster.hpp"
+#include "hoifit/video.hpp"
+
+namespace hoifit {
+
+struct ParamLayout {
+  static constexpr std::size_t kR6 = 0, kX = 6, kScale = 9, kContactR6 = 12, kContactT = 18,
+                               kMotion = 21;
+  static constexpr std::size_t size(std::size_t frames) { return kMotion + frames; }
+};
+
+struct Combination {
+  uint32_t model = 0;  // index into the problem's models
+  uint32_t part = 0;   // movable part (= its joint index)
+  Hand hand = Hand::Left;
+  uint32_t contact_vertex = 0;  // merged vertex index
+  std::array<double, 3> ratio{1, 1, 1};  // s = m ⊙ ratio
+};
+
+// The per-term values of one evaluation (weighted).
+struct TermValues {
+  double mask = 0, facing = 0, contact = 0, center = 0, range = 0, depth = 0, pitch = 0,
+         roll = 0, smooth = 0, size = 0;
+  double selection() const {
+    return mask + 0.3 * contact + depth + range + smooth + pitch + roll + size + 0.3 * facing;
+  }
+};
+// Name/value pairs of TermValues, in a fixed order (for results and logs).
+std::vector<std::pair<std::string, double>> term_list(const TermValues& terms);
+
+// Everything about a video that stays fixed while the combinations are optimised.
+enum class DepthMode { Contact, Reference };
+
+struct FitProblem {
+  std::string category;
+  DepthMode depth_mode = DepthMode::Contact;
+  uint32_t frames = 0;
+  int width = 0, height = 0;      // full resolution
+  PinholeCamera camera;           // full resolution, principal point at the frame centre
+  uint32_t mask_size = 0;
+  std::vector<std::vector<float>> masks;  // per frame, mask_size^2 values in {0, 1}
+  std::array<float, 4> mask_K{};  // fx, fy, cx, cy at mask resolution (square-padded)
+  double normalize = 1.0;         // 1 / (0.5 (W + H))
+  double center_pad = 0;          // the reference's new_s
+  std::optional<std::array<double, 2>> mask_center;  // x*, y* (padded full resolution)
+  std::vector<uint32_t> interaction;  // I
+  std::vector<bool> in_interaction;   // per frame
+  HumanTrack human;
+  bool laptop = false;
+  Weights weights;
+  uint32_t iterations = 200;  // for the centre/size windows
+};
+
+// Builds the problem from a loaded video: the camera (fx, fy given: 3d_info.txt's focal, or
+// the user's), masks' box centre, the human track (fit_human, unless given), and the
+// interaction frames.
+FitProblem make_video_problem(const Video& video, double fx, double fy,
+                              const std::vector<uint32_t>& interaction, const Weights& weights,
+                              uint32_t iterations, std::optional<HumanTrack> human = std::nullopt);
+
+// The mean box centre of the non-empty masks in padded full-resolution pixels, as the
+// reference computes it (nearest upscaling, cv2.boundingRect, int(x + w / 2)); nullopt when
+// every mask is empty.
+std::optional<std::array<double, 2>> masks_box_center(const std::vector<std::vector<float>>& masks,
+                                                      uint32_t mask_size, int padded_side);
+
+// The reference's interaction frames from ground-truth part motion (degrees or cm): frames t
+// and t+1 wherever |motion_t - motion_{t+1}| > 2 (0.5 for storage_prismatic).
+std::vector<uint32_t> gt_interaction_frames(const std::vector<double>& motion,
+                                            std::string_view category);
+
+// Evaluates many combinations of one video at once: one renderer call for all
+// combinations x all frames.
+class BatchEnergy {
+ public:
+  // models: the problem's CAD models (Combination::model indexes them). The rasterizer's
+  // scene is set here (all models, all masks).
+  BatchEnergy(const FitProblem& problem, std::vector<std::shared_ptr<const ArticulatedModel>> models,
+              Rasterizer& rasterizer, unsigned threads = 0);
+  ~BatchEnergy();
+
+  struct Evaluation {
+    double total = 0;  // the terms active at this iteration
+    TermValues terms;
+    std::vector<double> grad;  // d total / d params (when asked)
+    bool finite = true;        // false: a non-finite energy or gradient
+  };
+  // params[c]: the parameter vector of combos[c]. iteration: 0-based (for the windows).
+  std::vector<Evaluation> evaluate(const std::vector<Combination>& combos,
+                                   const std::vector<const std::vector<double>*>& params,
+                                   uint32_t iteration, bool gradients);
+
+  // The non-mask terms of one combination in double, with their gradient added to `grad`
+  // (sized like params), given the sums of the projected vertices over all frames (for the
+  // centre term; `center_grad` receives dE/d(sum u), dE/d(sum v)). Public for the gradient
+  // tests.
+  TermValues rest_terms(const Combination& combo, const std::vector<double>& params,
+                        const std::array<double, 2>& projected_sums, uint32_t iteration,
+                        std::vector<double>* grad, std::array<double, 2>* center_grad) const;
+
+  // The pose of combination `combo` at frame t (cm, radians) from its parameters.
+  ObjectPose frame_pose(const Combination& combo, const std::vector<double>& params,
+                        uint32_t frame) const;
+  const ArticulatedModel& model(uint32_t index) const { return *models_.at(index); }
+
+ private:
+  struct Impl;
+  const FitProblem& problem_;
+  std::vector<std::shared_ptr<const ArticulatedModel>> models_;
+  Rasterizer& rasterizer_;
+  std::unique_ptr<Impl> impl_;
+};
+
+// XYZ Euler angles (alpha, beta, gamma) of R = Rx(alpha) Ry(beta) Rz(gamma), as PyTorch3D's
+// matrix_to_euler_angles(R, "XYZ").
+std::array<double, 3> euler_xyz(const Mat3d& rotation);
+Mat3d rotation_from_euler_xyz(double alpha, double beta, double gamma);
+
+}  // namespace hoifit

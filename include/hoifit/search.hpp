@@ -1,0 +1,89 @@
+// hoifit: the exhaustive combination search of one video (REFERENCE.md §5), as ONE batched
+// workload: every combination (CAD model x movable part x hand x contact vertex) of the
+// video's category is optimised at the same time, each renderer call holding all of them x
+// all frames; Adam runs on the host for all combinations at once; the lowest selection
+// energy wins (energy.hpp).
+//
+// Interaction frames (the window the human-object terms use):
+//   gt    the reference's rule on jointstate.txt (gt_interaction_frames);
+//   auto  inferred from the inputs (infer_interaction_frames): frame pairs where the object
+//         mask changes by more than the video's noise level while a palm is near the mask.
+// Initialisation:
+//   reference  identity rotation, (0, 0, 250) cm, motion 0, s = ratio = extent * size guess
+//              (laptop 5, fridge 100, the reference's small fridge 10797: 20, else 50);
+//   auto       rotation from the person's facing and ground normals (the object's front faces
+//              the person, its up is the person's up), depth from the person (the mean depth
+//              of the body over the interaction frames), x and y from the masks' box centre at
+//              that depth, and a uniform scale that gives the mask's height at that depth.
+#pragma once
+#include <atomic>
+#include <functional>
+#include <memory>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "hoifit/energy.hpp"
+#include "hoifit/result.hpp"
+
+namespace hoifit {
+
+enum class WindowMode { Auto, Gt };
+enum class InitMode { Auto, Reference };
+
+struct SearchProgress {
+  uint32_t iteration = 0, iterations = 0;
+  uint32_t combinations = 0, active = 0;
+  double best_energy = 0;  // lowest total energy of this iteration
+  double seconds = 0;
+};
+
+struct SearchOptions {
+  uint32_t iterations = 200;
+  double lr = 0.05;
+  WindowMode window = WindowMode::Auto;
+  InitMode init = InitMode::Auto;
+  DepthMode depth = DepthMode::Contact;
+  Weights weights;
+  std::optional<std::string> model_id;  // only this CAD model
+  std::optional<uint32_t> part;         // only this movable part
+  std::optional<Hand> hand;             // only this hand
+  std::optional<double> focal;          // fx = fy when the video has no 3d_info.txt
+  // Mask term resolution: 0 = the video's masks as they are; else a size that divides the
+  // video's mask size: the masks are reduced by majority over blocks (tests, quick runs).
+  uint32_t mask_size = 0;
+  unsigned threads = 0;
+  std::function<void(const SearchProgress&)> progress;
+  const std::atomic<bool>* stop = nullptr;  // set: stop after the current iteration
+  // Tests: make combination `inject_failure` (index into the combination list) return a
+  // non-finite energy from this iteration on.
+  std::optional<uint32_t> inject_failure;
+  uint32_t inject_failure_iteration = 0;
+};
+
+// The inferred interaction window (see above), and a description of how it was found.
+struct InferredWindow {
+  std::vector<uint32_t> frames;
+  std::string how;
+};
+InferredWindow infer_interaction_frames(const Video& video, const HumanTrack& human);
+
+// Raised (as Error Internal with this message prefix) when SearchOptions::stop was set.
+inline constexpr const char* kInterrupted = "interrupted";
+
+// Fits one video against the given models of its category (all of them when
+// options.model_id is empty). Fills every FitResult field except backend, device and
+// settings' backend keys. Throws Error (BadInput) for unusable input (no model, a model
+// without movable parts, no focal length).
+FitResult fit_video(const Video& video, const std::vector<std::shared_ptr<const ArticulatedModel>>& models,
+                    Rasterizer& rasterizer, const SearchOptions& options);
+
+// The masks reduced to `size` (a divisor of the mask size) by majority over blocks (a block
+// pixel is 1 when at least half its pixels are). Error (BadInput) if size does not divide.
+std::vector<std::vector<float>> reduce_masks(const std::vector<std::vector<float>>& masks,
+                                             uint32_t mask_size, uint32_t size);
+
+// The reference's initial size guess for a model (cm per unit extent).
+double reference_size_guess(std::string_view category, std::string_view cad_id);
+
+}  // namespace hoifit

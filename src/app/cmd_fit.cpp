@@ -1,0 +1,371 @@
+// `hoifit fit` and `hoifit batch`: the combination search of one video or of a dataset.
+#include <unistd.h>
+
+#include <atomic>
+#include <chrono>
+#include <csignal>
+#include <cstdio>
+#include <filesystem>
+#include <map>
+#include <memory>
+#include <set>
+#include <nlohmann/json.hpp>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include "app/args.hpp"
+#include "app/commands.hpp"
+#include "hoifit/backend.hpp"
+#include "hoifit/cad.hpp"
+#include "hoifit/config.hpp"
+#include "hoifit/error.hpp"
+#include "hoifit/fileio.hpp"
+#include "hoifit/result.hpp"
+#include "hoifit/search.hpp"
+#include "hoifit/video.hpp"
+
+namespace hoifit::app {
+
+namespace {
+
+const char* kFitHelp = R"(usage: hoifit fit VIDEO_DIR --cad CAD_ROOT --out OUT_DIR [options]
+Searches every combination (CAD model x movable part x hand x contact vertex) of the video's
+category in one batched workload and writes OUT_DIR/<video>/result.json (schema in
+include/hoifit/result.hpp).
+  --cad ROOT        processed CAD models: ROOT/<category>/<id>/motion.json + final/*.obj
+  --category C      the video's category (default: from the folder or the video name)
+  --model ID        only this CAD model      --part K   only this movable part
+  --hand left|right only this hand
+  --backend B       auto (default: Vulkan when a device exists, else CPU), vulkan or cpu
+  --device N        Vulkan device index (see `hoifit devices`)
+  --iters N         Adam iterations (default 200; lr 0.05, x0.1 after 75 %)
+  --lr X            Adam learning rate (default 0.05)
+  --config F        weights config (JSON; `--print-config` prints the defaults)
+  --weights LIST    override weights: name=value,name=value (names: see --print-config)
+  --window W        auto (default: inferred from masks and palms) or gt (jointstate.txt)
+  --init I          auto (default: from the person and the masks) or reference
+  --depth D         contact (default: palm depth vs the contact vertex's) or reference (body
+                    root vs object origin, the reference's; biased towards the camera)
+  --focal PX        focal length when the video has no 3d_info.txt
+  --threads N       host threads (default: all)
+  --mask-size N     mask term resolution, a divisor of the video's mask size (default: the
+                    video's, 256 for D3D-HOI); smaller is faster and coarser
+  --quiet           no progress      --verbose  every combination's energy at the end
+)";
+
+const char* kBatchHelp = R"(usage: hoifit batch DATA_ROOT --cad CAD_ROOT --out OUT_DIR [options]
+Fits every video DATA_ROOT/<category>/<video>/ (those of a shard) like `hoifit fit`, and
+writes OUT_DIR/<video>/result.json for each. A failed video is reported and the others go
+on; the exit status is then non-zero.
+  --categories LIST comma-separated categories (default: all nine)
+  --shard I/N       only the videos whose index (0-based, in sorted order) modulo N is I
+  --resume          skip videos whose result.json exists and reads back
+  and every option of `hoifit fit` except --category.
+)";
+
+std::atomic<bool> g_stop{false};
+extern "C" void on_sigint(int) { g_stop.store(true); }
+
+struct SigintGuard {
+  struct sigaction previous {};
+  SigintGuard() {
+    struct sigaction action {};
+    action.sa_handler = on_sigint;
+    sigemptyset(&action.sa_mask);
+    sigaction(SIGINT, &action, &previous);
+  }
+  ~SigintGuard() { sigaction(SIGINT, &previous, nullptr); }
+};
+
+enum class Verbosity { Quiet, Normal, Verbose };
+
+struct Common {
+  std::filesystem::path cad, out;
+  std::string backend = "auto";
+  int device = -1;
+  SearchOptions search;
+  FitConfig config;
+  std::string weight_overrides;
+  Verbosity verbosity = Verbosity::Normal;
+};
+
+const std::set<std::string> kCommonOptions = {"cad",    "out",    "model",   "part",  "hand",
+                                              "backend", "device", "iters",   "lr",    "config",
+                                              "weights", "window", "init",    "focal", "threads",
+                                              "mask-size", "depth"};
+
+Common parse_common(const Args& args) {
+  Common c;
+  c.cad = args.required("cad");
+  c.out = args.required("out");
+  if (args.has("model")) c.search.model_id = args.str("model", "");
+  if (args.has("part")) c.search.part = uint32_t(args.integer("part", 0, 0, 1000));
+  if (args.has("hand")) {
+    const std::string hand = args.str("hand", "");
+    if (hand != "left" && hand != "right") throw bad_input("--hand must be left or right");
+    c.search.hand = hand == "left" ? Hand::Left : Hand::Right;
+  }
+  c.backend = args.str("backend", "auto");
+  if (c.backend != "auto" && c.backend != "vulkan" && c.backend != "cpu") {
+    throw bad_input("--backend must be auto, vulkan or cpu, not '" + c.backend + "'");
+  }
+  c.device = int(args.integer("device", -1, -1, 64));
+  c.search.iterations = uint32_t(args.integer("iters", 200, 1, 100000));
+  c.search.lr = args.number("lr", 0.05, 1e-9, 10.0);
+  c.config = args.has("config") ? read_config(args.str("config", "")) : default_config();
+  c.weight_overrides = args.str("weights", "");
+  {
+    Weights check = c.config.weights;  // reject bad overrides before any work
+    apply_weight_overrides(check, c.weight_overrides);
+  }
+  const std::string window = args.str("window", "auto");
+  if (window != "auto" && window != "gt") throw bad_input("--window must be auto or gt");
+  c.search.window = window == "gt" ? WindowMode::Gt : WindowMode::Auto;
+  const std::string init = args.str("init", "auto");
+  if (init != "auto" && init != "reference") throw bad_input("--init must be auto or reference");
+  c.search.init = init == "reference" ? InitMode::Reference : InitMode::Auto;
+  const std::string depth = args.str("depth", "contact");
+  if (depth != "contact" && depth != "reference") {
+    throw bad_input("--depth must be contact or reference");
+  }
+  c.search.depth = depth == "reference" ? DepthMode::Reference : DepthMode::Contact;
+  if (args.has("focal")) c.search.focal = args.number("focal", 1000, 1.0, 1e6);
+  c.search.threads = unsigned(args.integer("threads", 0, 0, 1024));
+  c.search.mask_size = uint32_t(args.integer("mask-size", 0, 0, 4096));
+  if (args.has("quiet")) c.verbosity = Verbosity::Quiet;
+  if (args.has("verbose")) c.verbosity = Verbosity::Verbose;
+  return c;
+}
+
+std::string format_seconds(double s) {
+  char text[32];
+  if (s < 60)
+    std::snprintf(text, sizeof text, "%.0fs", s);
+  else
+    std::snprintf(text, sizeof text, "%dm%02ds", int(s) / 60, int(s) % 60);
+  return text;
+}
+
+// A progress reporter: a bar on a terminal, periodic plain lines otherwise.
+std::function<void(const SearchProgress&)> make_progress(Verbosity verbosity,
+                                                         const std::string& label) {
+  if (verbosity == Verbosity::Quiet) return nullptr;
+  const bool tty = isatty(fileno(stderr)) != 0;
+  return [tty, label](const SearchProgress& p) {
+    const double eta = p.iteration ? p.seconds / p.iteration * (p.iterations - p.iteration) : 0;
+    if (tty) {
+      const int width = 30;
+      const int filled = int(double(width) * p.iteration / p.iterations);
+      std::fprintf(stderr, "\r%s [%.*s%*s] %u/%u it, %u/%u combos, E %.5g, ETA %s   ",
+                   label.c_str(), filled, "##############################", width - filled, "",
+                   p.iteration, p.iterations, p.active, p.combinations, p.best_energy,
+                   format_seconds(eta).c_str());
+      if (p.iteration == p.iterations) std::fputc('\n', stderr);
+    } else {
+      const uint32_t every = std::max<uint32_t>(1, p.iterations / 10);
+      if (p.iteration % every == 0 || p.iteration == p.iterations) {
+        std::fprintf(stderr, "%s: iteration %u/%u, %u/%u combinations, best energy %.6g, %s, ETA %s\n",
+                     label.c_str(), p.iteration, p.iterations, p.active, p.combinations,
+                     p.best_energy, format_seconds(p.seconds).c_str(), format_seconds(eta).c_str());
+      }
+    }
+  };
+}
+
+class ModelCache {
+ public:
+  explicit ModelCache(std::filesystem::path root) : root_(std::move(root)) {}
+  const std::vector<std::shared_ptr<const ArticulatedModel>>& get(const std::string& category) {
+    auto it = cache_.find(category);
+    if (it != cache_.end()) return it->second;
+    std::vector<std::shared_ptr<const ArticulatedModel>> models;
+    for (ArticulatedModel& model : read_cad_models(root_, category)) {
+      models.push_back(std::make_shared<const ArticulatedModel>(std::move(model)));
+    }
+    return cache_[category] = std::move(models);
+  }
+
+ private:
+  std::filesystem::path root_;
+  std::map<std::string, std::vector<std::shared_ptr<const ArticulatedModel>>> cache_;
+};
+
+// Fits one video and writes its result; returns the result.
+FitResult fit_one(const std::filesystem::path& video_dir, const std::string& category_override,
+                  Common& common, ModelCache& cache, Rasterizer& rasterizer) {
+  Video video = load_video(video_dir);
+  for (const auto& problem : video.problems) {
+    if (common.verbosity != Verbosity::Quiet) {
+      std::fprintf(stderr, "warning: %s\n", problem.message.c_str());
+    }
+  }
+  if (!category_override.empty()) {
+    if (!is_known_category(category_override)) {
+      throw bad_input("--category: unknown category '" + category_override + "'");
+    }
+    video.category = category_override;
+  }
+  if (video.category.empty()) {
+    throw bad_input(video_dir.string() +
+                    ": unknown category (not a category folder, no known name prefix); give "
+                    "--category");
+  }
+  SearchOptions options = common.search;
+  options.weights = common.config.for_category(video.category);
+  apply_weight_overrides(options.weights, common.weight_overrides);
+  options.progress = make_progress(common.verbosity, video.name);
+  options.stop = &g_stop;
+  FitResult result = fit_video(video, cache.get(video.category), rasterizer, options);
+  const std::string name = rasterizer.name();
+  result.backend = name.rfind("vulkan", 0) == 0 ? "vulkan" : "cpu";
+  result.device = name;
+  nlohmann::json settings = nlohmann::json::parse(result.settings_json);
+  settings["backend"] = result.backend;
+  settings["device"] = result.device;
+  result.settings_json = settings.dump();
+  std::filesystem::create_directories(common.out / video.name);
+  write_result(common.out / video.name / "result.json", result);
+  if (common.verbosity != Verbosity::Quiet) {
+    std::printf("%s: %s part %u, %s hand, contact %u, energy %.6g (%u combinations, %.1f s)\n",
+                video.name.c_str(), result.cad_id.c_str(), result.part, hand_name(result.hand),
+                result.contact_vertex, result.energy, result.combination_count, result.seconds);
+    if (common.verbosity == Verbosity::Verbose) {
+      for (const CombinationResult& c : result.combinations) {
+        if (c.failed) {
+          std::printf("  %s part %u %s contact %u: FAILED (%s)\n", c.cad_id.c_str(), c.part,
+                      hand_name(c.hand), c.contact_vertex, c.failure.c_str());
+        } else {
+          std::printf("  %s part %u %s contact %u: %.6g\n", c.cad_id.c_str(), c.part,
+                      hand_name(c.hand), c.contact_vertex, *c.selection_energy);
+        }
+      }
+    }
+  }
+  return result;
+}
+
+int interrupted() {
+  std::fprintf(stderr, "hoifit: interrupted; nothing partial was written\n");
+  return 130;
+}
+
+}  // namespace
+
+int cmd_fit(const std::vector<std::string>& argv) {
+  std::set<std::string> options = kCommonOptions;
+  options.insert("category");
+  Args args(argv, options, {"help", "quiet", "verbose", "print-config"});
+  if (args.has("help")) {
+    std::fputs(kFitHelp, stdout);
+    return 0;
+  }
+  if (args.has("print-config")) {
+    const FitConfig config = args.has("config") ? read_config(args.str("config", "")) : default_config();
+    std::printf("%s\n", config_json(config).c_str());
+    return 0;
+  }
+  if (args.positional().size() != 1) throw bad_input("give exactly one VIDEO_DIR");
+  Common common = parse_common(args);
+  require_directory(args.positional()[0]);
+  require_directory(common.cad);
+  ModelCache cache(common.cad);
+  std::unique_ptr<Rasterizer> rasterizer = make_rasterizer(common.backend, common.device);
+  SigintGuard guard;
+  try {
+    fit_one(args.positional()[0], args.str("category", ""), common, cache, *rasterizer);
+  } catch (const Error& e) {
+    if (std::string(e.what()) == kInterrupted) return interrupted();
+    throw;
+  }
+  return 0;
+}
+
+int cmd_batch(const std::vector<std::string>& argv) {
+  std::set<std::string> options = kCommonOptions;
+  options.insert({"categories", "shard"});
+  Args args(argv, options, {"help", "quiet", "verbose", "resume"});
+  if (args.has("help")) {
+    std::fputs(kBatchHelp, stdout);
+    return 0;
+  }
+  if (args.positional().size() != 1) throw bad_input("give exactly one DATA_ROOT");
+  const std::filesystem::path root = args.positional()[0];
+  Common common = parse_common(args);
+  require_directory(root);
+  require_directory(common.cad);
+  std::vector<std::string> categories;
+  const std::string list = args.str("categories", "all");
+  if (list == "all") {
+    for (std::string_view c : kCategories) categories.emplace_back(c);
+  } else {
+    std::stringstream stream(list);
+    std::string name;
+    while (std::getline(stream, name, ',')) {
+      if (name.empty()) continue;
+      if (!is_known_category(name)) throw bad_input("--categories: unknown category '" + name + "'");
+      categories.push_back(name);
+    }
+  }
+  uint32_t shard = 0, shards = 1;
+  if (args.has("shard")) {
+    const std::string text = args.str("shard", "");
+    unsigned i = 0, n = 0;
+    char tail = 0;
+    if (std::sscanf(text.c_str(), "%u/%u%c", &i, &n, &tail) != 2 || n == 0 || i >= n) {
+      throw bad_input("--shard must be I/N with 0 <= I < N, not '" + text + "'");
+    }
+    shard = i, shards = n;
+  }
+  // Videos in sorted order: categories as listed, videos in natural order.
+  std::vector<std::pair<std::string, std::filesystem::path>> videos;
+  for (const std::string& category : categories) {
+    const std::filesystem::path dir = root / category;
+    if (!std::filesystem::is_directory(dir)) continue;
+    std::vector<std::string> names;
+    for (const auto& entry : std::filesystem::directory_iterator(dir)) {
+      if (entry.is_directory() && entry.path().filename().string()[0] != '.') {
+        names.push_back(entry.path().filename().string());
+      }
+    }
+    std::sort(names.begin(), names.end(),
+              [](const std::string& a, const std::string& b) { return natural_less(a, b); });
+    for (const std::string& name : names) videos.emplace_back(category, dir / name);
+  }
+  if (videos.empty()) throw bad_input(root.string() + ": no video folders under <category>/");
+  ModelCache cache(common.cad);
+  std::unique_ptr<Rasterizer> rasterizer = make_rasterizer(common.backend, common.device);
+  SigintGuard guard;
+  std::vector<std::string> failures;
+  std::size_t done = 0, skipped = 0, mine = 0;
+  for (std::size_t i = 0; i < videos.size(); ++i) {
+    if (i % shards != shard) continue;
+    ++mine;
+    const auto& [category, dir] = videos[i];
+    const std::filesystem::path result_path = common.out / dir.filename() / "result.json";
+    if (args.has("resume") && std::filesystem::exists(result_path)) {
+      try {
+        read_result(result_path);
+        ++skipped;
+        continue;
+      } catch (const Error&) {
+        // unreadable: fit again
+      }
+    }
+    try {
+      fit_one(dir, category, common, cache, *rasterizer);
+      ++done;
+    } catch (const Error& e) {
+      if (std::string(e.what()) == kInterrupted) return interrupted();
+      failures.push_back(dir.string() + ": " + e.what());
+      std::fprintf(stderr, "hoifit batch: %s: FAILED: %s\n", dir.string().c_str(), e.what());
+    }
+    if (g_stop.load()) return interrupted();
+  }
+  std::printf("batch: %zu videos in this shard, %zu fitted, %zu already done, %zu failed\n", mine,
+              done, skipped, failures.size());
+  for (const std::string& failure : failures) std::printf("  failed: %s\n", failure.c_str());
+  return failures.empty() ? 0 : 1;
+}
+
+}  // namespace hoifit::app

@@ -1,0 +1,498 @@
+// The D3D-HOI energy (energy.hpp): the mask term through the batched renderer, the other
+// terms on the host in double, every gradient analytic.
+#include "hoifit/energy.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <numeric>
+#include <set>
+
+#include "cpu/thread_pool.hpp"
+#include "hoifit/error.hpp"
+
+namespace hoifit {
+namespace {
+
+using P = ParamLayout;
+
+double dot3(const Vec3d& a, const Vec3d& b) { return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]; }
+double norm3(const Vec3d& a) { return std::sqrt(dot3(a, a)); }
+double relu(double x) { return x > 0 ? x : 0.0; }
+
+std::array<double, 6> r6_at(const std::vector<double>& p, std::size_t offset) {
+  std::array<double, 6> r6;
+  std::copy_n(p.begin() + static_cast<std::ptrdiff_t>(offset), 6, r6.begin());
+  return r6;
+}
+
+// 1 - cos(n, f) (torch CosineSimilarity, eps 1e-6) and its gradient w.r.t. f.
+double one_minus_cos(const Vec3d& n, const Vec3d& f, Vec3d& grad_f) {
+  const double nn = norm3(n), nf = norm3(f);
+  const double denominator = std::max(nn * nf, 1e-6);
+  const double c = dot3(n, f) / denominator;
+  if (nn * nf > 1e-6) {
+    // d cos / d f = n / (|n||f|) - cos f / |f|^2
+    for (int k = 0; k < 3; ++k) grad_f[k] = -(n[k] / denominator - c * f[k] / (nf * nf));
+  } else {
+    for (int k = 0; k < 3; ++k) grad_f[k] = -n[k] / denominator;
+  }
+  return 1.0 - c;
+}
+
+}  // namespace
+
+std::vector<std::pair<std::string, double>> term_list(const TermValues& t) {
+  return {{"mask", t.mask},     {"facing", t.facing}, {"contact", t.contact},
+          {"center", t.center}, {"range", t.range},   {"depth", t.depth},
+          {"pitch", t.pitch},   {"roll", t.roll},     {"smooth", t.smooth},
+          {"size", t.size}};
+}
+
+std::array<double, 3> euler_xyz(const Mat3d& r) {
+  // R = Rx(a) Ry(b) Rz(c): R02 = sin b, R12 = -sin a cos b, R22 = cos a cos b,
+  // R01 = -cos b sin c, R00 = cos b cos c.
+  const double beta = std::asin(std::clamp(r[0][2], -1.0, 1.0));
+  const double alpha = std::atan2(-r[1][2], r[2][2]);
+  const double gamma = std::atan2(-r[0][1], r[0][0]);
+  return {alpha, beta, gamma};
+}
+
+Mat3d rotation_from_euler_xyz(double a, double b, double c) {
+  const Mat3d rx{{{1, 0, 0}, {0, std::cos(a), -std::sin(a)}, {0, std::sin(a), std::cos(a)}}};
+  const Mat3d ry{{{std::cos(b), 0, std::sin(b)}, {0, 1, 0}, {-std::sin(b), 0, std::cos(b)}}};
+  const Mat3d rz{{{std::cos(c), -std::sin(c), 0}, {std::sin(c), std::cos(c), 0}, {0, 0, 1}}};
+  auto mul = [](const Mat3d& x, const Mat3d& y) {
+    Mat3d z{};
+    for (int i = 0; i < 3; ++i)
+      for (int j = 0; j < 3; ++j)
+        for (int k = 0; k < 3; ++k) z[i][j] += x[i][k] * y[k][j];
+    return z;
+  };
+  return mul(mul(rx, ry), rz);
+}
+
+std::optional<std::array<double, 2>> masks_box_center(const std::vector<std::vector<float>>& masks,
+                                                      uint32_t mask_size, int padded_side) {
+  const double factor = double(padded_side) / double(mask_size);
+  double sum_x = 0, sum_y = 0;
+  int count = 0;
+  for (const std::vector<float>& mask : masks) {
+    uint32_t x0 = mask_size, x1 = 0, y0 = mask_size, y1 = 0;
+    bool any = false;
+    for (uint32_t y = 0; y < mask_size; ++y) {
+      for (uint32_t x = 0; x < mask_size; ++x) {
+        if (mask[std::size_t(y) * mask_size + x] > 0) {
+          any = true;
+          x0 = std::min(x0, x), x1 = std::max(x1, x);
+          y0 = std::min(y0, y), y1 = std::max(y1, y);
+        }
+      }
+    }
+    if (!any) continue;
+    // Nearest upscaling by an integer factor maps pixel i to [i f, (i + 1) f).
+    const double bx = x0 * factor, bw = (x1 - x0 + 1) * factor;
+    const double by = y0 * factor, bh = (y1 - y0 + 1) * factor;
+    sum_x += std::floor(bx + 0.5 * bw);
+    sum_y += std::floor(by + 0.5 * bh);
+    ++count;
+  }
+  if (count == 0) return std::nullopt;
+  return std::array<double, 2>{sum_x / count, sum_y / count};
+}
+
+std::vector<uint32_t> gt_interaction_frames(const std::vector<double>& motion,
+                                            std::string_view category) {
+  const double threshold = category == "storage_prismatic" ? 0.5 : 2.0;
+  std::set<uint32_t> frames;
+  for (std::size_t t = 0; t + 1 < motion.size(); ++t) {
+    if (std::abs(motion[t] - motion[t + 1]) > threshold) {
+      frames.insert(uint32_t(t));
+      frames.insert(uint32_t(t + 1));
+    }
+  }
+  return {frames.begin(), frames.end()};
+}
+
+FitProblem make_video_problem(const Video& video, double fx, double fy,
+                                const std::vector<uint32_t>& interaction, const Weights& weights,
+                                uint32_t iterations, std::optional<HumanTrack> human) {
+  FitProblem problem;
+  problem.category = video.category;
+  problem.frames = uint32_t(video.frame_count());
+  problem.width = video.width;
+  problem.height = video.height;
+  problem.camera = {fx, fy, 0.5 * video.width, 0.5 * video.height};
+  problem.mask_size = uint32_t(video.mask_size);
+  problem.masks = video.masks;
+  const int side = std::max(video.width, video.height);
+  const double factor = double(side) / video.mask_size;
+  // The square pads the shorter side symmetrically: the frame's centre is the square's.
+  problem.mask_K = {float(fx / factor), float(fy / factor), float(0.5 * side / factor),
+                    float(0.5 * side / factor)};
+  problem.normalize = 1.0 / (0.5 * (video.width + video.height));
+  problem.center_pad = double(int((side - std::min(video.width, video.height)) / 2) - 1);
+  problem.mask_center = masks_box_center(video.masks, problem.mask_size, side);
+  problem.interaction = interaction;
+  problem.in_interaction.assign(problem.frames, false);
+  for (uint32_t t : interaction) {
+    if (t >= problem.frames) throw internal_error("interaction frame out of range");
+    problem.in_interaction[t] = true;
+  }
+  problem.human = human ? std::move(*human) : fit_human(video, fx, fy);
+  problem.laptop = video.category == "laptop";
+  problem.weights = weights;
+  problem.iterations = iterations;
+  return problem;
+}
+
+// ---------------------------------------------------------------------------------------
+
+struct BatchEnergy::Impl {
+  ThreadPool pool;
+  std::shared_ptr<RasterScene> scene;
+  explicit Impl(unsigned threads) : pool(threads) {}
+};
+
+BatchEnergy::BatchEnergy(const FitProblem& problem,
+                         std::vector<std::shared_ptr<const ArticulatedModel>> models,
+                         Rasterizer& rasterizer, unsigned threads)
+    : problem_(problem), models_(std::move(models)), rasterizer_(rasterizer),
+      impl_(std::make_unique<Impl>(threads)) {
+  auto scene = std::make_shared<RasterScene>();
+  scene->width = problem.mask_size;
+  scene->height = problem.mask_size;
+  for (const auto& model : models_) {
+    scene->models.push_back(RasterModel{uint32_t(model->vertices.size()), model->triangles});
+  }
+  scene->masks = problem.masks;
+  impl_->scene = scene;
+  rasterizer_.set_scene(scene);
+}
+
+BatchEnergy::~BatchEnergy() = default;
+
+ObjectPose BatchEnergy::frame_pose(const Combination& combo, const std::vector<double>& p,
+                                   uint32_t frame) const {
+  const ArticulatedModel& m = *models_.at(combo.model);
+  ObjectPose pose;
+  pose.r6 = r6_at(p, P::kR6);
+  for (int k = 0; k < 3; ++k) {
+    pose.x[k] = 100.0 * p[P::kX + k];
+    pose.s[k] = p[P::kScale + k] * combo.ratio[k];
+  }
+  pose.theta.assign(m.movable_count(), 0.0);
+  const bool prismatic = m.joints.at(combo.part).type == JointType::Prismatic;
+  pose.theta[combo.part] = (prismatic ? 100.0 : 1.0) * p[P::kMotion + frame];
+  return pose;
+}
+
+TermValues BatchEnergy::rest_terms(const Combination& combo, const std::vector<double>& p,
+                                   const std::array<double, 2>& sums, uint32_t iteration,
+                                   std::vector<double>* grad,
+                                   std::array<double, 2>* center_grad) const {
+  const FitProblem& pr = problem_;
+  const Weights& w = pr.weights;
+  const ArticulatedModel& model = *models_.at(combo.model);
+  const uint32_t T = pr.frames;
+  const bool prismatic = model.joints.at(combo.part).type == JointType::Prismatic;
+  const bool center_on = iteration <= pr.iterations / 2;
+  const bool size_on = iteration > pr.iterations / 2;
+  TermValues out;
+  std::vector<double> dummy;
+  std::vector<double>& g = grad != nullptr ? *grad : dummy;
+  if (grad == nullptr) g.assign(p.size(), 0.0);
+  const std::array<double, 6> r6 = r6_at(p, P::kR6);
+  const Mat3d R = rotation_from_6d(r6);
+  Mat3d gR{};  // d total / d R (rotation-only terms)
+
+  // Frames with a person, and those of them in the interaction window.
+  std::vector<uint32_t> human_frames, care_frames;
+  for (uint32_t t = 0; t < T; ++t) {
+    if (!pr.human.translation_cm[t]) continue;
+    human_frames.push_back(t);
+    if (pr.in_interaction[t]) care_frames.push_back(t);
+  }
+
+  // Orientation: facing over I∩H (R e_z = column 2), ground over H (R (0,-1,0) = -column 1).
+  {
+    const Vec3d front{R[0][2], R[1][2], R[2][2]};
+    const Vec3d up{-R[0][1], -R[1][1], -R[2][1]};
+    double facing = 0, ground = 0;
+    std::size_t nf = 0, ng = 0;
+    Vec3d gf{}, gu{};
+    for (uint32_t t : care_frames) {
+      if (!pr.human.facing[t]) continue;
+      Vec3d d;
+      facing += one_minus_cos(*pr.human.facing[t], front, d);
+      for (int k = 0; k < 3; ++k) gf[k] += d[k];
+      ++nf;
+    }
+    for (uint32_t t : human_frames) {
+      if (!pr.human.ground[t]) continue;
+      Vec3d d;
+      ground += one_minus_cos(*pr.human.ground[t], up, d);
+      for (int k = 0; k < 3; ++k) gu[k] += d[k];
+      ++ng;
+    }
+    const double sf = nf ? w.facing / double(nf) : 0.0, sg = ng ? w.facing / double(ng) : 0.0;
+    out.facing = sf * facing + sg * ground;
+    for (int k = 0; k < 3; ++k) {
+      gR[k][2] += sf * gf[k];
+      gR[k][1] -= sg * gu[k];
+    }
+  }
+
+  // Pitch and roll (not laptops).
+  if (!pr.laptop) {
+    const double d12 = R[1][2] * R[1][2] + R[2][2] * R[2][2];
+    const double d01 = R[0][1] * R[0][1] + R[0][0] * R[0][0];
+    const double alpha = std::atan2(-R[1][2], R[2][2]);
+    const double gamma = std::atan2(-R[0][1], R[0][0]);
+    const double ra = relu(-alpha - 0.2), rg = relu(std::abs(gamma) - 0.2);
+    out.pitch = w.pitch * ra * ra;
+    out.roll = w.roll * rg * rg;
+    const double dalpha = -2.0 * w.pitch * ra;
+    const double dgamma = 2.0 * w.roll * rg * (gamma >= 0 ? 1.0 : -1.0);
+    if (d12 > 0) {
+      gR[1][2] += dalpha * (-R[2][2] / d12);
+      gR[2][2] += dalpha * (R[1][2] / d12);
+    }
+    if (d01 > 0) {
+      gR[0][1] += dgamma * (-R[0][0] / d01);
+      gR[0][0] += dgamma * (R[0][1] / d01);
+    }
+  }
+
+  // Contact: R_c P_t + 5 tc against the palm, over I∩H (and the contact depth term).
+  const bool contact_depth = pr.depth_mode == DepthMode::Contact;
+  {
+    double depth_sum = 0;
+    std::vector<uint32_t> frames;
+    for (uint32_t t : care_frames) {
+      if (pr.human.palm_cm[int(combo.hand)][t]) frames.push_back(t);
+    }
+    if (!frames.empty()) {
+      const std::array<double, 6> rc6 = r6_at(p, P::kContactR6);
+      const Mat3d Rc = rotation_from_6d(rc6);
+      const double scale = w.contact * pr.normalize / (3.0 * double(frames.size()));
+      const double depth_scale = contact_depth ? w.depth / double(frames.size()) : 0.0;
+      Mat3d gRc{};
+      double sum = 0;
+      for (uint32_t t : frames) {
+        const ObjectPose pose = frame_pose(combo, p, t);
+        const Vec3d P_t = pose_vertex(model, pose, combo.contact_vertex);
+        const Vec3d& Q = *pr.human.palm_cm[int(combo.hand)][t];
+        Vec3d r;
+        for (int k = 0; k < 3; ++k) {
+          r[k] = Rc[k][0] * P_t[0] + Rc[k][1] * P_t[1] + Rc[k][2] * P_t[2] +
+                 5.0 * p[P::kContactT + k] - Q[k];
+        }
+        sum += dot3(r, r);
+        // Depth at the contact (DepthMode::Contact): (Q_z - P_z)^2 / 100^2.
+        const double dz = (Q[2] - P_t[2]) / 100.0;
+        depth_sum += dz * dz;
+        if (grad == nullptr) continue;
+        Vec3d gC, gP{};
+        if (contact_depth) gP[2] += depth_scale * -2.0 * dz / 100.0;
+        for (int k = 0; k < 3; ++k) gC[k] = 2.0 * scale * r[k];
+        for (int a = 0; a < 3; ++a) {
+          for (int b = 0; b < 3; ++b) {
+            gRc[a][b] += gC[a] * P_t[b];
+            gP[b] += Rc[a][b] * gC[a];
+          }
+          g[P::kContactT + a] += 5.0 * gC[a];
+        }
+        // Through the object's pose: columns of dP/d(pose parameters).
+        const std::vector<Vec3d> J = pose_vertex_jacobian(model, pose, combo.contact_vertex);
+        for (int j = 0; j < 6; ++j) g[P::kR6 + j] += dot3(J[j], gP);
+        for (int k = 0; k < 3; ++k) {
+          g[P::kX + k] += 100.0 * dot3(J[6 + k], gP);
+          g[P::kScale + k] += combo.ratio[k] * dot3(J[9 + k], gP);
+        }
+        g[P::kMotion + t] +=
+            (prismatic ? 100.0 : 1.0) * dot3(J[kPoseGlobalParameters + combo.part], gP);
+      }
+      out.contact = scale * sum;
+      if (contact_depth) out.depth = depth_scale * depth_sum;
+      if (grad != nullptr) {
+        const std::array<double, 6> gr6 = rotation_6d_vjp(rc6, gRc);
+        for (int j = 0; j < 6; ++j) g[P::kContactR6 + j] += gr6[j];
+      }
+    }
+  }
+
+  // Mask centre.
+  if (center_grad != nullptr) *center_grad = {0.0, 0.0};
+  if (pr.mask_center) {
+    const double count = double(T) * double(model.vertices.size());
+    const double xbar = sums[0] / count;
+    const double ybar = sums[1] / count + pr.center_pad;
+    const double ex = (*pr.mask_center)[0] - xbar, ey = (*pr.mask_center)[1] - ybar;
+    out.center = w.center * pr.normalize * (ex * ex + ey * ey);
+    if (center_on && center_grad != nullptr) {
+      *center_grad = {-2.0 * w.center * pr.normalize * ex / count,
+                      -2.0 * w.center * pr.normalize * ey / count};
+    }
+  }
+
+  // Range.
+  {
+    const Joint& joint = model.joints.at(combo.part);
+    double sum = 0;
+    for (uint32_t t = 0; t < T; ++t) {
+      const double th = p[P::kMotion + t];
+      sum += relu(joint.lower - th) + relu(th - joint.upper);
+      if (th < joint.lower) g[P::kMotion + t] -= w.range / T;
+      if (th > joint.upper) g[P::kMotion + t] += w.range / T;
+    }
+    out.range = w.range * sum / T;
+  }
+
+  // Depth (DepthMode::Reference).
+  if (!contact_depth) {
+    double sum = 0;
+    std::size_t n = 0;
+    double gz = 0;
+    for (uint32_t t : care_frames) {
+      const double d = (*pr.human.translation_cm[t])[2] / 100.0 - p[P::kX + 2];
+      sum += d * d;
+      gz += -2.0 * d;
+      ++n;
+    }
+    if (n) {
+      out.depth = w.depth * sum / double(n);
+      g[P::kX + 2] += w.depth * gz / double(n);
+    }
+  }
+
+  // Smoothness outside the interaction frames.
+  {
+    std::size_t n = 0;
+    for (uint32_t t = 0; t + 1 < T; ++t) n += pr.in_interaction[t] ? 0 : 1;
+    double sum = 0;
+    for (uint32_t t = 0; t + 1 < T && n; ++t) {
+      if (pr.in_interaction[t]) continue;
+      const double d = p[P::kMotion + t] - p[P::kMotion + t + 1];
+      sum += d * d;
+      g[P::kMotion + t] += 2.0 * w.smooth * d / double(n);
+      g[P::kMotion + t + 1] -= 2.0 * w.smooth * d / double(n);
+    }
+    if (n) out.smooth = w.smooth * sum / double(n);
+  }
+
+  // Size (second half).
+  {
+    double sum = 0;
+    for (int k = 0; k < 3; ++k) {
+      const double r = relu(p[P::kScale + k] - 0.1);
+      sum += r * r;
+      if (size_on) g[P::kScale + k] += 2.0 * w.size * r / 3.0;
+    }
+    out.size = w.size * sum / 3.0;
+  }
+
+  if (grad != nullptr) {
+    const std::array<double, 6> gr6 = rotation_6d_vjp(r6, gR);
+    for (int j = 0; j < 6; ++j) g[P::kR6 + j] += gr6[j];
+  }
+  return out;
+}
+
+std::vector<BatchEnergy::Evaluation> BatchEnergy::evaluate(
+    const std::vector<Combination>& combos, const std::vector<const std::vector<double>*>& params,
+    uint32_t iteration, bool gradients) {
+  const FitProblem& pr = problem_;
+  const uint32_t T = pr.frames;
+  const std::size_t C = combos.size();
+  if (params.size() != C) throw internal_error("BatchEnergy::evaluate: params/combos mismatch");
+  // Items: combination-major, frame-minor.
+  std::vector<RasterItem> items(C * T);
+  std::vector<uint32_t> first_vertex(C * T);
+  uint32_t vertex_count = 0;
+  for (std::size_t c = 0; c < C; ++c) {
+    const uint32_t nv = uint32_t(models_.at(combos[c].model)->vertices.size());
+    for (uint32_t t = 0; t < T; ++t) {
+      RasterItem& item = items[c * T + t];
+      item.model = combos[c].model;
+      item.mask = t;
+      item.vertex_offset = vertex_count;
+      item.weight = float(pr.weights.mask / T);
+      item.K = pr.mask_K;
+      first_vertex[c * T + t] = vertex_count;
+      vertex_count += nv;
+    }
+  }
+  std::vector<float> vertices(std::size_t(vertex_count) * 3);
+  std::vector<std::array<double, 2>> sums(C * T);
+  impl_->pool.parallel_for(C * T, [&](std::size_t i) {
+    const std::size_t c = i / T;
+    const uint32_t t = uint32_t(i % T);
+    const ArticulatedModel& m = *models_[combos[c].model];
+    const ObjectPose pose = frame_pose(combos[c], *params[c], t);
+    sums[i] = pose_vertices_projected(
+        m, pose, pr.camera,
+        std::span<float>(vertices.data() + 3 * std::size_t(first_vertex[i]), 3 * m.vertices.size()));
+  });
+
+  RasterOptions options;
+  options.loss = LossKind::Mask;
+  options.gradients = gradients;
+  const RasterResult raster = rasterizer_.render(items, vertices, options);
+
+  std::vector<Evaluation> out(C);
+  std::vector<std::array<double, 2>> center_grads(C);
+  for (std::size_t c = 0; c < C; ++c) {
+    std::array<double, 2> total_sums{0.0, 0.0};
+    double mask = 0;
+    for (uint32_t t = 0; t < T; ++t) {
+      total_sums[0] += sums[c * T + t][0];
+      total_sums[1] += sums[c * T + t][1];
+      mask += raster.energy[c * T + t];
+    }
+    Evaluation& e = out[c];
+    if (gradients) e.grad.assign(params[c]->size(), 0.0);
+    e.terms = rest_terms(combos[c], *params[c], total_sums, iteration,
+                         gradients ? &e.grad : nullptr, &center_grads[c]);
+    e.terms.mask = mask;
+    e.total = e.terms.mask + e.terms.facing + e.terms.contact + e.terms.range + e.terms.depth +
+              e.terms.pitch + e.terms.roll + e.terms.smooth;
+    if (iteration <= pr.iterations / 2) e.total += e.terms.center;
+    if (iteration > pr.iterations / 2) e.total += e.terms.size;
+  }
+  if (gradients) {
+    std::vector<ObjectPose> pose_grads(C * T);
+    impl_->pool.parallel_for(C * T, [&](std::size_t i) {
+      const std::size_t c = i / T;
+      const uint32_t t = uint32_t(i % T);
+      const ArticulatedModel& m = *models_[combos[c].model];
+      const ObjectPose pose = frame_pose(combos[c], *params[c], t);
+      pose_grads[i] = pose_vjp(
+          m, pose,
+          std::span<const float>(raster.grad.data() + 3 * std::size_t(first_vertex[i]),
+                                 3 * m.vertices.size()),
+          pr.camera, center_grads[c][0], center_grads[c][1]);
+    });
+    for (std::size_t c = 0; c < C; ++c) {
+      const ArticulatedModel& m = *models_[combos[c].model];
+      const bool prismatic = m.joints.at(combos[c].part).type == JointType::Prismatic;
+      std::vector<double>& g = out[c].grad;
+      for (uint32_t t = 0; t < T; ++t) {
+        const ObjectPose& pg = pose_grads[c * T + t];
+        for (int j = 0; j < 6; ++j) g[P::kR6 + j] += pg.r6[j];
+        for (int k = 0; k < 3; ++k) {
+          g[P::kX + k] += 100.0 * pg.x[k];
+          g[P::kScale + k] += combos[c].ratio[k] * pg.s[k];
+        }
+        g[P::kMotion + t] += (prismatic ? 100.0 : 1.0) * pg.theta[combos[c].part];
+      }
+    }
+  }
+  for (Evaluation& e : out) {
+    bool finite = std::isfinite(e.total);
+    for (double v : e.grad) finite = finite && std::isfinite(v);
+    e.finite = finite;
+  }
+  return out;
+}
+
+}  // namespace hoifit

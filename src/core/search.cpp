@@ -1,0 +1,508 @@
+// The batched combination search (search.hpp).
+#include "hoifit/search.hpp"
+
+#include <sys/resource.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <nlohmann/json.hpp>
+#include <numeric>
+#include <set>
+
+#include "hoifit/error.hpp"
+
+namespace hoifit {
+namespace {
+
+using P = ParamLayout;
+constexpr double kPi = 3.14159265358979323846;
+
+double peak_rss_mb() {
+  rusage usage{};
+  getrusage(RUSAGE_SELF, &usage);
+  return double(usage.ru_maxrss) / 1024.0;  // Linux: kilobytes
+}
+
+Vec3d normalized(const Vec3d& v) {
+  const double n = std::sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2]);
+  if (!(n > 1e-12)) return v;
+  return {v[0] / n, v[1] / n, v[2] / n};
+}
+
+// Distance (mask pixels) from (x, y) to the nearest pixel centre of the mask; +inf if empty.
+double distance_to_mask(const std::vector<float>& mask, int size, double x, double y) {
+  double best = std::numeric_limits<double>::infinity();
+  for (int row = 0; row < size; ++row) {
+    const double dy = row + 0.5 - y;
+    if (dy * dy >= best) continue;
+    for (int col = 0; col < size; ++col) {
+      if (mask[std::size_t(row) * size + col] <= 0) continue;
+      const double dx = col + 0.5 - x;
+      best = std::min(best, dx * dx + dy * dy);
+    }
+  }
+  return std::sqrt(best);
+}
+
+struct Adam {
+  std::vector<double> m, v;
+  uint32_t steps = 0;
+  void step(std::vector<double>& p, const std::vector<double>& g, double lr) {
+    constexpr double b1 = 0.9, b2 = 0.999, eps = 1e-8;
+    if (m.empty()) m.assign(p.size(), 0.0), v.assign(p.size(), 0.0);
+    ++steps;
+    const double c1 = 1.0 - std::pow(b1, steps), c2 = 1.0 - std::pow(b2, steps);
+    for (std::size_t i = 0; i < p.size(); ++i) {
+      m[i] = b1 * m[i] + (1 - b1) * g[i];
+      v[i] = b2 * v[i] + (1 - b2) * g[i] * g[i];
+      // PyTorch's Adam: p -= lr / c1 * m / (sqrt(v) / sqrt(c2) + eps).
+      p[i] -= lr / c1 * m[i] / (std::sqrt(v[i]) / std::sqrt(c2) + eps);
+    }
+  }
+};
+
+std::string init_name(InitMode mode) { return mode == InitMode::Auto ? "auto" : "reference"; }
+std::string window_name(WindowMode mode) { return mode == WindowMode::Auto ? "auto" : "gt"; }
+
+}  // namespace
+
+double reference_size_guess(std::string_view category, std::string_view cad_id) {
+  if (category == "laptop") return 5.0;
+  if (cad_id == "10797") return 20.0;  // the reference's small fridge
+  if (category == "refrigerator") return 100.0;
+  return 50.0;
+}
+
+std::vector<std::vector<float>> reduce_masks(const std::vector<std::vector<float>>& masks,
+                                             uint32_t mask_size, uint32_t size) {
+  if (size == 0 || mask_size % size != 0) {
+    throw bad_input("--mask-size " + std::to_string(size) + " does not divide the video's mask size " +
+                    std::to_string(mask_size));
+  }
+  const uint32_t f = mask_size / size;
+  std::vector<std::vector<float>> out;
+  for (const std::vector<float>& mask : masks) {
+    std::vector<float> reduced(std::size_t(size) * size, 0.0f);
+    for (uint32_t y = 0; y < size; ++y) {
+      for (uint32_t x = 0; x < size; ++x) {
+        uint32_t count = 0;
+        for (uint32_t dy = 0; dy < f; ++dy) {
+          for (uint32_t dx = 0; dx < f; ++dx) {
+            count += mask[std::size_t(y * f + dy) * mask_size + x * f + dx] > 0 ? 1 : 0;
+          }
+        }
+        reduced[std::size_t(y) * size + x] = 2 * count >= f * f ? 1.0f : 0.0f;
+      }
+    }
+    out.push_back(std::move(reduced));
+  }
+  return out;
+}
+
+InferredWindow infer_interaction_frames(const Video& video, const HumanTrack& human) {
+  (void)human;
+  const std::size_t T = video.frame_count();
+  const int size = video.mask_size;
+  const int side = std::max(video.width, video.height);
+  const double factor = double(side) / size;
+  const double pad_x = 0.5 * (side - video.width), pad_y = 0.5 * (side - video.height);
+  InferredWindow out;
+  if (T < 2) {
+    out.how = "fewer than two frames: no interaction window";
+    return out;
+  }
+  // Mask change between consecutive frames: |M_t xor M_t+1| / |M_t or M_t+1|.
+  std::vector<double> change(T - 1, 0.0);
+  for (std::size_t t = 0; t + 1 < T; ++t) {
+    double x = 0, u = 0;
+    const auto& a = video.masks[t];
+    const auto& b = video.masks[t + 1];
+    for (std::size_t i = 0; i < a.size(); ++i) {
+      const bool ia = a[i] > 0, ib = b[i] > 0;
+      x += ia != ib;
+      u += ia || ib;
+    }
+    change[t] = u > 0 ? x / u : 0.0;
+  }
+  // The noise level: the lower quartile of the changes (at least a quarter of a video is
+  // still), and a floor of 1 %.
+  std::vector<double> sorted = change;
+  std::sort(sorted.begin(), sorted.end());
+  const double noise = sorted[sorted.size() / 4];
+  const double threshold = std::max(0.01, 3.0 * noise);
+  // Palm near the mask: within 5 % of the mask size of a mask pixel.
+  const double radius = 0.05 * size;
+  std::vector<bool> near(T, false);
+  for (std::size_t t = 0; t < T; ++t) {
+    if (!video.humans[t]) continue;
+    for (uint32_t palm : {video.body.left_palm, video.body.right_palm}) {
+      const auto& p = video.humans[t]->vertices_2d.at(palm);
+      const double x = (p[0] + pad_x) / factor, y = (p[1] + pad_y) / factor;
+      if (distance_to_mask(video.masks[t], size, x, y) <= radius) near[t] = true;
+    }
+  }
+  std::set<uint32_t> frames;
+  for (std::size_t t = 0; t + 1 < T; ++t) {
+    if (change[t] > threshold && (near[t] || near[t + 1])) {
+      frames.insert(uint32_t(t));
+      frames.insert(uint32_t(t + 1));
+    }
+  }
+  char text[160];
+  std::snprintf(text, sizeof text,
+                "mask change > %.4f (3x the lower-quartile change %.4f, at least 0.01) with a "
+                "palm within %.1f mask pixels of the mask",
+                threshold, noise, radius);
+  out.how = text;
+  if (frames.empty()) {
+    for (std::size_t t = 0; t < T; ++t) {
+      if (near[t]) frames.insert(uint32_t(t));
+    }
+    out.how += frames.empty() ? "; none: no window" : "; none: frames with a palm near the mask";
+  }
+  out.frames.assign(frames.begin(), frames.end());
+  return out;
+}
+
+FitResult fit_video(const Video& input_video,
+                    const std::vector<std::shared_ptr<const ArticulatedModel>>& all_models,
+                    Rasterizer& rasterizer, const SearchOptions& options) {
+  std::optional<Video> reduced;
+  if (options.mask_size != 0 && options.mask_size != uint32_t(input_video.mask_size)) {
+    reduced = input_video;
+    reduced->masks = reduce_masks(input_video.masks, uint32_t(input_video.mask_size),
+                                  options.mask_size);
+    reduced->mask_size = int(options.mask_size);
+  }
+  const Video& video = reduced ? *reduced : input_video;
+  const auto start = std::chrono::steady_clock::now();
+  auto elapsed = [&] {
+    return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  };
+  if (!video.usable()) throw bad_input(video.dir.string() + ": the video has errors");
+  if (options.iterations == 0) throw bad_input("--iters must be at least 1");
+  const uint32_t T = uint32_t(video.frame_count());
+
+  // Focal length.
+  double fx = 0, fy = 0;
+  if (const auto focal = video.focal()) {
+    fx = (*focal)[0], fy = (*focal)[1];
+  } else if (options.focal) {
+    fx = fy = *options.focal;
+  } else {
+    throw bad_input(video.dir.string() +
+                    ": no focal length (no 3d_info.txt); give one with --focal PIXELS");
+  }
+
+  // Models.
+  std::vector<std::shared_ptr<const ArticulatedModel>> models;
+  for (const auto& model : all_models) {
+    if (options.model_id && model->id != *options.model_id) continue;
+    models.push_back(model);
+  }
+  if (models.empty()) {
+    throw bad_input(options.model_id ? "no CAD model '" + *options.model_id + "' for category '" +
+                                           video.category + "'"
+                                     : "no CAD model for category '" + video.category + "'");
+  }
+
+  // The window (inferred from the masks and the human track).
+  HumanTrack human = fit_human(video, fx, fy);
+  std::optional<std::vector<uint32_t>> gt_window;
+  if (video.part_motion) gt_window = gt_interaction_frames(*video.part_motion, video.category);
+  std::vector<uint32_t> window;
+  std::string window_how;
+  if (options.window == WindowMode::Gt) {
+    if (!gt_window) {
+      throw bad_input(video.dir.string() + ": --window gt needs jointstate.txt");
+    }
+    window = *gt_window;
+    window_how = "ground truth (jointstate.txt, the reference's rule)";
+  } else {
+    InferredWindow inferred = infer_interaction_frames(video, human);
+    window = inferred.frames;
+    window_how = inferred.how;
+  }
+  FitProblem problem =
+      make_video_problem(video, fx, fy, window, options.weights, options.iterations, human);
+  problem.depth_mode = options.depth;
+
+  // Combinations.
+  std::vector<Combination> combos;
+  for (uint32_t mi = 0; mi < models.size(); ++mi) {
+    const ArticulatedModel& model = *models[mi];
+    if (model.movable_count() == 0) {
+      throw bad_input("CAD model " + model.id + ": no movable part");
+    }
+    const Aabb box = bounding_box(model);
+    for (uint32_t part = 0; part < model.movable_count(); ++part) {
+      if (options.part && *options.part != part) continue;
+      for (Hand hand : {Hand::Left, Hand::Right}) {
+        if (options.hand && *options.hand != hand) continue;
+        for (uint32_t contact : model.parts[part].contacts) {
+          Combination combo;
+          combo.model = mi;
+          combo.part = part;
+          combo.hand = hand;
+          combo.contact_vertex = contact;
+          for (int k = 0; k < 3; ++k) {
+            combo.ratio[k] = double(box.max[k] - box.min[k]) *
+                             reference_size_guess(video.category, model.id);
+          }
+          combos.push_back(combo);
+        }
+      }
+    }
+  }
+  if (combos.empty()) {
+    throw bad_input("no combination to search (no movable part with contact vertices" +
+                    std::string(options.part ? " matches --part" : "") + ")");
+  }
+  const std::size_t C = combos.size();
+
+  // Initial parameters.
+  std::vector<double> initial(P::size(T), 0.0);
+  initial[P::kR6 + 0] = 1, initial[P::kR6 + 4] = 1;
+  initial[P::kContactR6 + 0] = 1, initial[P::kContactR6 + 4] = 1;
+  initial[P::kX + 2] = 2.5;
+  for (int k = 0; k < 3; ++k) initial[P::kScale + k] = 1.0;
+  double auto_depth = 250.0;
+  std::optional<double> auto_height_px;
+  if (options.init == InitMode::Auto) {
+    Vec3d facing{}, ground{};
+    double depth = 0;
+    int n_depth = 0;
+    for (uint32_t t = 0; t < T; ++t) {
+      if (!human.translation_cm[t]) continue;
+      const bool care = std::find(window.begin(), window.end(), t) != window.end();
+      if (human.ground[t]) {
+        for (int k = 0; k < 3; ++k) ground[k] += (*human.ground[t])[k];
+      }
+      if (human.facing[t] && (care || window.empty())) {
+        for (int k = 0; k < 3; ++k) facing[k] += (*human.facing[t])[k];
+      }
+      if (care || window.empty()) {
+        depth += (*human.translation_cm[t])[2];
+        ++n_depth;
+      }
+    }
+    const Vec3d up = normalized(ground);
+    Vec3d front = facing;
+    const double along = front[0] * up[0] + front[1] * up[1] + front[2] * up[2];
+    for (int k = 0; k < 3; ++k) front[k] -= along * up[k];
+    front = normalized(front);
+    const double front_norm = std::sqrt(front[0] * front[0] + front[1] * front[1] + front[2] * front[2]);
+    const double up_norm = std::sqrt(up[0] * up[0] + up[1] * up[1] + up[2] * up[2]);
+    if (front_norm > 0.5 && up_norm > 0.5) {
+      // R e_y = -up, R e_z = front, R e_x = R e_y x R e_z.
+      const Vec3d ey{-up[0], -up[1], -up[2]};
+      const Vec3d ex{ey[1] * front[2] - ey[2] * front[1], ey[2] * front[0] - ey[0] * front[2],
+                     ey[0] * front[1] - ey[1] * front[0]};
+      const Mat3d R{{{ex[0], ey[0], front[0]}, {ex[1], ey[1], front[1]}, {ex[2], ey[2], front[2]}}};
+      const std::array<double, 6> r6 = rotation_6d_from_matrix(R);
+      std::copy(r6.begin(), r6.end(), initial.begin() + P::kR6);
+    }
+    if (n_depth > 0) auto_depth = depth / n_depth;
+    initial[P::kX + 2] = auto_depth / 100.0;
+    if (problem.mask_center) {
+      const int side = std::max(video.width, video.height);
+      const double u = (*problem.mask_center)[0] - 0.5 * (side - video.width);
+      const double v = (*problem.mask_center)[1] - 0.5 * (side - video.height);
+      initial[P::kX + 0] = (u - problem.camera.cx) * auto_depth / fx / 100.0;
+      initial[P::kX + 1] = (v - problem.camera.cy) * auto_depth / fy / 100.0;
+    }
+    // The mask's height (median over non-empty masks), in full-resolution pixels.
+    std::vector<double> heights;
+    for (const auto& mask : video.masks) {
+      int y0 = video.mask_size, y1 = -1;
+      for (int y = 0; y < video.mask_size; ++y) {
+        for (int x = 0; x < video.mask_size; ++x) {
+          if (mask[std::size_t(y) * video.mask_size + x] > 0) {
+            y0 = std::min(y0, y), y1 = std::max(y1, y);
+          }
+        }
+      }
+      if (y1 >= y0) heights.push_back(double(y1 - y0 + 1));
+    }
+    if (!heights.empty()) {
+      std::sort(heights.begin(), heights.end());
+      auto_height_px = heights[heights.size() / 2] * double(std::max(video.width, video.height)) /
+                       video.mask_size;
+    }
+  }
+  std::vector<std::vector<double>> params(C, initial);
+  if (auto_height_px) {
+    const double height_cm = *auto_height_px * auto_depth / fy;
+    for (std::size_t c = 0; c < C; ++c) {
+      const Aabb box = bounding_box(*models[combos[c].model]);
+      const double extent_y = std::max(1e-6, double(box.max[1] - box.min[1]));
+      for (int k = 0; k < 3; ++k) combos[c].ratio[k] = height_cm / extent_y;
+    }
+  }
+
+  BatchEnergy energy(problem, models, rasterizer, options.threads);
+  std::vector<Adam> adam(C);
+  std::vector<bool> failed(C, false);
+  std::vector<std::string> failure(C);
+  std::vector<std::vector<double>> curves(C);
+  const uint32_t step_size = std::max<uint32_t>(1, uint32_t(0.75 * options.iterations));
+
+  auto run = [&](uint32_t iteration, bool gradients) {
+    std::vector<std::size_t> active;
+    for (std::size_t c = 0; c < C; ++c) {
+      if (!failed[c]) active.push_back(c);
+    }
+    std::vector<Combination> batch;
+    std::vector<const std::vector<double>*> batch_params;
+    for (std::size_t c : active) {
+      batch.push_back(combos[c]);
+      batch_params.push_back(&params[c]);
+    }
+    std::vector<BatchEnergy::Evaluation> results;
+    if (!batch.empty()) results = energy.evaluate(batch, batch_params, iteration, gradients);
+    for (std::size_t i = 0; i < active.size(); ++i) {
+      const std::size_t c = active[i];
+      if (options.inject_failure && *options.inject_failure == c &&
+          iteration >= options.inject_failure_iteration) {
+        results[i].total = std::numeric_limits<double>::quiet_NaN();
+        results[i].finite = false;
+      }
+    }
+    return std::make_pair(active, results);
+  };
+
+  for (uint32_t iteration = 0; iteration < options.iterations; ++iteration) {
+    if (options.stop != nullptr && options.stop->load()) throw internal_error(kInterrupted);
+    auto [active, results] = run(iteration, true);
+    const double lr = options.lr * std::pow(0.1, double(iteration / step_size));
+    double best = std::numeric_limits<double>::infinity();
+    for (std::size_t i = 0; i < active.size(); ++i) {
+      const std::size_t c = active[i];
+      if (!results[i].finite) {
+        failed[c] = true;
+        failure[c] = "non-finite energy or gradient at iteration " + std::to_string(iteration);
+        continue;
+      }
+      curves[c].push_back(results[i].terms.selection());
+      best = std::min(best, results[i].total);
+      adam[c].step(params[c], results[i].grad, lr);
+    }
+    if (options.progress) {
+      SearchProgress progress;
+      progress.iteration = iteration + 1;
+      progress.iterations = options.iterations;
+      progress.combinations = uint32_t(C);
+      progress.active = uint32_t(std::count(failed.begin(), failed.end(), false));
+      progress.best_energy = best;
+      progress.seconds = elapsed();
+      options.progress(progress);
+    }
+  }
+
+  // Final evaluation at the returned parameters (no gradient).
+  auto [active, results] = run(options.iterations, false);
+  std::vector<std::optional<TermValues>> final_terms(C);
+  std::vector<double> final_total(C, 0.0);
+  for (std::size_t i = 0; i < active.size(); ++i) {
+    const std::size_t c = active[i];
+    if (!results[i].finite) {
+      failed[c] = true;
+      failure[c] = "non-finite energy at the final evaluation";
+      continue;
+    }
+    final_terms[c] = results[i].terms;
+    final_total[c] = results[i].total;
+  }
+
+  // Ranking.
+  std::vector<std::size_t> order(C);
+  std::iota(order.begin(), order.end(), 0);
+  std::stable_sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) {
+    if (failed[a] != failed[b]) return !failed[a];
+    if (failed[a]) return false;
+    return final_terms[a]->selection() < final_terms[b]->selection();
+  });
+  if (failed[order[0]]) {
+    throw internal_error("every combination failed (" + failure[order[0]] + ")");
+  }
+
+  FitResult result;
+  result.video = video.name;
+  result.category = video.category;
+  result.frames = T;
+  result.mask_size = uint32_t(video.mask_size);
+  for (std::size_t c : order) {
+    CombinationResult r;
+    const ArticulatedModel& model = *models[combos[c].model];
+    r.cad_id = model.id;
+    r.part = combos[c].part;
+    r.hand = combos[c].hand;
+    r.contact_vertex = combos[c].contact_vertex;
+    r.failed = failed[c];
+    r.failure = failure[c];
+    if (!failed[c]) {
+      r.selection_energy = final_terms[c]->selection();
+      r.total_energy = final_total[c];
+      for (const auto& [name, value] : term_list(*final_terms[c])) r.terms[name] = value;
+    }
+    result.combinations.push_back(r);
+  }
+  const std::size_t best = order[0];
+  const Combination& combo = combos[best];
+  const ArticulatedModel& model = *models[combo.model];
+  const std::vector<double>& p = params[best];
+  result.cad_id = model.id;
+  result.part = combo.part;
+  result.hand = combo.hand;
+  result.contact_vertex = combo.contact_vertex;
+  result.energy = final_terms[best]->selection();
+  std::array<double, 6> r6;
+  std::copy_n(p.begin() + P::kR6, 6, r6.begin());
+  result.rotation = rotation_from_6d(r6);
+  result.euler_xyz_rad = euler_xyz(result.rotation);
+  const Aabb box = bounding_box(model);
+  for (int k = 0; k < 3; ++k) {
+    result.translation_cm[k] = 100.0 * p[P::kX + k];
+    result.scale[k] = p[P::kScale + k] * combo.ratio[k];
+    result.dimensions_cm[k] = result.scale[k] * double(box.max[k] - box.min[k]);
+  }
+  const bool prismatic = model.joints[combo.part].type == JointType::Prismatic;
+  result.motion_unit = prismatic ? "cm" : "deg";
+  for (uint32_t t = 0; t < T; ++t) {
+    const double th = p[P::kMotion + t];
+    result.part_motion.push_back(prismatic ? 100.0 * th : th * 180.0 / kPi);
+  }
+  result.interaction_frames = window;
+  result.window_source = window_name(options.window);
+  result.gt_window = gt_window;
+  for (uint32_t t = 0; t < T; ++t) {
+    result.human_translation_cm.push_back(human.translation_cm[t]);
+  }
+  result.energy_curve = curves[best];
+  result.iterations = options.iterations;
+  result.combination_count = uint32_t(C);
+  result.seconds = elapsed();
+  result.peak_rss_mb = peak_rss_mb();
+
+  nlohmann::json settings;
+  nlohmann::json weights = nlohmann::json::object();
+  for (const WeightField& field : kWeightFields) {
+    weights[std::string(field.name)] = options.weights.*(field.member);
+  }
+  settings["weights"] = weights;
+  settings["sigma"] = 1e-4;
+  settings["mask_size"] = video.mask_size;
+  settings["iterations"] = options.iterations;
+  settings["lr"] = options.lr;
+  settings["init"] = init_name(options.init);
+  settings["window"] = window_name(options.window);
+  settings["window_how"] = window_how;
+  settings["depth"] = options.depth == DepthMode::Contact ? "contact" : "reference";
+  settings["focal_px"] = fx;
+  settings["hoifit_version"] = "0.1.0";
+  result.settings_json = settings.dump();
+  return result;
+}
+
+}  // namespace hoifit

@@ -1,0 +1,345 @@
+// The D3D-HOI energy (energy.hpp): analytic gradients of every term against central finite
+// differences of the total energy, in double; the mask term through the renderer in float;
+// the human fit (human.hpp) at its minimum; the config file.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <random>
+
+#include "hoifit/config.hpp"
+#include "hoifit/energy.hpp"
+#include "hoifit/error.hpp"
+#include "hoifit/human.hpp"
+#include "hoifit/raster.hpp"
+#include "hoifit/synth_cad.hpp"
+
+namespace hoifit {
+namespace {
+
+using P = ParamLayout;
+
+// A hand-built problem: 5 frames of 640x360, 32x32 masks (a rectangle), a person in every
+// frame but frame 1, interaction frames 1..3, every weight on.
+struct Fixture {
+  FitProblem problem;
+  std::vector<std::shared_ptr<const ArticulatedModel>> models;
+  Combination combo;
+  std::vector<double> params;
+
+  explicit Fixture(std::string_view category, uint32_t model_index, double mask_weight) {
+    const std::vector<ArticulatedModel> all = make_category_models(category);
+    models.push_back(std::make_shared<const ArticulatedModel>(all.at(model_index)));
+    const ArticulatedModel& m = *models[0];
+    const uint32_t T = 5;
+    FitProblem& pr = problem;
+    pr.category = std::string(category);
+    pr.frames = T;
+    pr.width = 640, pr.height = 360;
+    pr.camera = {600, 600, 320, 180};
+    pr.mask_size = 32;
+    pr.mask_K = {30, 30, 16, 16};  // 640 / 32 = 20
+    pr.normalize = 1.0 / 500.0;
+    pr.center_pad = 139;
+    for (uint32_t t = 0; t < T; ++t) {
+      std::vector<float> mask(32 * 32, 0.0f);
+      for (int y = 8; y < 26; ++y)
+        for (int x = 10 + int(t); x < 22; ++x) mask[y * 32 + x] = 1.0f;
+      pr.masks.push_back(mask);
+    }
+    pr.mask_center = std::array<double, 2>{330.0, 340.0};
+    pr.interaction = {1, 2, 3};
+    pr.in_interaction = {false, true, true, true, false};
+    HumanTrack& h = pr.human;
+    std::mt19937 rng(7);
+    std::uniform_real_distribution<double> u(-1, 1);
+    h.translation_cm.assign(T, std::nullopt);
+    h.palm_cm[0].assign(T, std::nullopt);
+    h.palm_cm[1].assign(T, std::nullopt);
+    h.facing.assign(T, std::nullopt);
+    h.ground.assign(T, std::nullopt);
+    h.fit_error.assign(T, 0.0);
+    for (uint32_t t = 0; t < T; ++t) {
+      if (t == 1) continue;
+      h.translation_cm[t] = Vec3d{5 * u(rng), 10 * u(rng), 180 + 10 * u(rng)};
+      h.palm_cm[0][t] = Vec3d{20 + 5 * u(rng), -10 + 5 * u(rng), 220 + 5 * u(rng)};
+      h.palm_cm[1][t] = Vec3d{-20 + 5 * u(rng), -10 + 5 * u(rng), 220 + 5 * u(rng)};
+      Vec3d f{0.3 * u(rng), 0.2 * u(rng), 1.0};
+      Vec3d g{0.1 * u(rng), -1.0, 0.2 * u(rng)};
+      auto unit = [](Vec3d v) {
+        const double n = std::sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2]);
+        return Vec3d{v[0] / n, v[1] / n, v[2] / n};
+      };
+      h.facing[t] = unit(f);
+      h.ground[t] = unit(g);
+    }
+    pr.laptop = category == "laptop";
+    pr.weights.mask = mask_weight;
+    // Every other weight on and of a size where each term matters.
+    pr.weights.facing = 0.7, pr.weights.contact = 3, pr.weights.center = 0.05;
+    pr.weights.range = 2, pr.weights.depth = 1.5, pr.weights.pitch = 4, pr.weights.roll = 5;
+    pr.weights.smooth = 3, pr.weights.size = 2;
+    pr.iterations = 10;
+
+    combo.model = 0;
+    combo.part = 0;
+    combo.hand = Hand::Right;
+    combo.contact_vertex = m.parts[0].contacts.at(0);
+    combo.ratio = {60, 120, 50};
+    // A generic point: rotation with pitch below -0.2 and roll beyond 0.2 (so that those
+    // ReLUs are active), motion partly outside the limits, scale multipliers above 0.1.
+    params.assign(P::size(T), 0.0);
+    const Mat3d R = rotation_from_euler_xyz(-0.35, 0.4, 0.3);
+    const auto r6 = rotation_6d_from_matrix(R);
+    for (int j = 0; j < 6; ++j) params[P::kR6 + j] = r6[j] * (1.0 + 0.1 * j);
+    params[P::kX + 0] = 0.1, params[P::kX + 1] = -0.05, params[P::kX + 2] = 2.3;
+    params[P::kScale + 0] = 1.1, params[P::kScale + 1] = 0.9, params[P::kScale + 2] = 1.3;
+    const auto rc = rotation_6d_from_matrix(rotation_from_euler_xyz(0.1, -0.2, 0.05));
+    for (int j = 0; j < 6; ++j) params[P::kContactR6 + j] = rc[j];
+    params[P::kContactT + 0] = 0.3, params[P::kContactT + 1] = -0.2, params[P::kContactT + 2] = 0.1;
+    const Joint& joint = m.joints[0];
+    const double span = joint.upper - joint.lower;
+    const double motion[5] = {joint.lower - 0.1 * span, joint.lower + 0.2 * span,
+                              joint.lower + 0.5 * span, joint.upper + 0.15 * span,
+                              joint.lower + 0.3 * span};
+    for (uint32_t t = 0; t < T; ++t) {
+      params[P::kMotion + t] =
+          joint.type == JointType::Prismatic ? motion[t] * 0.7 : motion[t];  // raw units
+    }
+  }
+};
+
+// Central differences of BatchEnergy::evaluate's total against its gradient.
+void check_gradient(Fixture& fx, Rasterizer& rasterizer, uint32_t iteration, double step,
+                    double tolerance, bool expect_every_term) {
+  BatchEnergy energy(fx.problem, fx.models, rasterizer, 2);
+  auto eval = [&](const std::vector<double>& p, bool grad) {
+    return energy.evaluate({fx.combo}, {&p}, iteration, grad).at(0);
+  };
+  const BatchEnergy::Evaluation base = eval(fx.params, true);
+  ASSERT_TRUE(base.finite);
+  if (expect_every_term) {
+    for (const auto& [name, value] : term_list(base.terms)) {
+      if (name == "mask" && fx.problem.weights.mask == 0) continue;
+      if (name == "pitch" || name == "roll") {
+        if (fx.problem.laptop) continue;
+      }
+      EXPECT_GT(value, 0.0) << "term " << name << " is zero at the test point";
+    }
+  }
+  double max_numeric = 0;
+  std::vector<double> numeric(fx.params.size());
+  for (std::size_t i = 0; i < fx.params.size(); ++i) {
+    std::vector<double> plus = fx.params, minus = fx.params;
+    const double h = step * std::max(1.0, std::abs(fx.params[i]));
+    plus[i] += h, minus[i] -= h;
+    numeric[i] = (eval(plus, false).total - eval(minus, false).total) / (2 * h);
+    max_numeric = std::max(max_numeric, std::abs(numeric[i]));
+  }
+  ASSERT_GT(max_numeric, 0.0);
+  for (std::size_t i = 0; i < fx.params.size(); ++i) {
+    EXPECT_NEAR(base.grad[i], numeric[i], tolerance * max_numeric)
+        << "parameter " << i << " at iteration " << iteration;
+  }
+}
+
+TEST(EnergyGradient, EveryNonMaskTermMatchesFiniteDifferencesInDouble) {
+  // The mask weight is 0, so the renderer contributes nothing and everything is double.
+  auto rasterizer = make_cpu_rasterizer(2);
+  for (const char* category : {"refrigerator", "storage_prismatic"}) {
+    SCOPED_TRACE(category);
+    Fixture fx(category, 0, 0.0);
+    // Iteration 2 <= iterations / 2: the centre term is on; iteration 8: the size term.
+    for (DepthMode mode : {DepthMode::Contact, DepthMode::Reference}) {
+      fx.problem.depth_mode = mode;
+      check_gradient(fx, *rasterizer, 2, 1e-6, 1e-6, true);
+      check_gradient(fx, *rasterizer, 8, 1e-6, 1e-6, true);
+    }
+  }
+}
+
+TEST(EnergyGradient, LaptopSkipsPitchAndRoll) {
+  auto rasterizer = make_cpu_rasterizer(2);
+  Fixture fx("laptop", 0, 0.0);
+  BatchEnergy energy(fx.problem, fx.models, *rasterizer, 2);
+  const auto e = energy.evaluate({fx.combo}, {&fx.params}, 2, true).at(0);
+  EXPECT_EQ(e.terms.pitch, 0.0);
+  EXPECT_EQ(e.terms.roll, 0.0);
+  check_gradient(fx, *rasterizer, 2, 1e-6, 1e-6, false);
+}
+
+TEST(EnergyGradient, MaskTermThroughTheRendererMatchesFiniteDifferences) {
+  // Float renderer: a larger step and tolerance. Empty target masks: with M = 0 the mask
+  // energy 0.3 mean(P S^2) + 0.1 mean(S^2) is smooth (P = [S > 0] only switches where S is
+  // about 1e-4), whereas where M = 1 a pixel entering the blur radius adds 0.3 at once, a
+  // jump that central differences would straddle. The loss forms themselves are checked
+  // against finite differences in test_raster.cpp; this checks the chain through the pose.
+  auto rasterizer = make_cpu_rasterizer(2);
+  Fixture fx("refrigerator", 0, 50.0);
+  for (auto& mask : fx.problem.masks) std::fill(mask.begin(), mask.end(), 0.0f);
+  for (double& w : {std::ref(fx.problem.weights.facing), std::ref(fx.problem.weights.contact),
+                    std::ref(fx.problem.weights.center), std::ref(fx.problem.weights.range),
+                    std::ref(fx.problem.weights.depth), std::ref(fx.problem.weights.pitch),
+                    std::ref(fx.problem.weights.roll), std::ref(fx.problem.weights.smooth),
+                    std::ref(fx.problem.weights.size)}) {
+    w = 0.0;
+  }
+  fx.problem.mask_K = {30, 30, 16, 16};
+  BatchEnergy energy(fx.problem, fx.models, *rasterizer, 2);
+  const auto e = energy.evaluate({fx.combo}, {&fx.params}, 2, true).at(0);
+  ASSERT_GT(e.terms.mask, 0.0);
+  check_gradient(fx, *rasterizer, 2, 2e-4, 3e-2, false);
+}
+
+TEST(EnergyTerms, SelectionEnergyIsTheReferencesFinalLoss) {
+  TermValues t;
+  t.mask = 1, t.contact = 2, t.depth = 3, t.range = 4, t.smooth = 5, t.pitch = 6, t.roll = 7;
+  t.size = 8, t.facing = 9, t.center = 100;
+  EXPECT_DOUBLE_EQ(t.selection(), 1 + 0.6 + 3 + 4 + 5 + 6 + 7 + 8 + 2.7);
+}
+
+TEST(EnergyTerms, EulerXyzInvertsRotationFromEuler) {
+  const Mat3d R = rotation_from_euler_xyz(0.2, -0.7, 1.1);
+  const auto e = euler_xyz(R);
+  EXPECT_NEAR(e[0], 0.2, 1e-12);
+  EXPECT_NEAR(e[1], -0.7, 1e-12);
+  EXPECT_NEAR(e[2], 1.1, 1e-12);
+}
+
+TEST(EnergyTerms, GtInteractionFramesFollowTheReferenceRule) {
+  EXPECT_EQ(gt_interaction_frames({0, 0, 3, 10, 10, 10}, "refrigerator"),
+            (std::vector<uint32_t>{1, 2, 3}));
+  EXPECT_EQ(gt_interaction_frames({0, 1.9, 3.8}, "refrigerator"), (std::vector<uint32_t>{}));
+  EXPECT_EQ(gt_interaction_frames({0, 0.6, 0.6}, "storage_prismatic"),
+            (std::vector<uint32_t>{0, 1}));
+}
+
+TEST(EnergyTerms, MaskBoxCentreAsTheReference) {
+  // A 4x4 mask of a 16-pixel square (factor 4): pixels (1..2, 2..3) are set.
+  std::vector<float> mask(16, 0.0f);
+  mask[2 * 4 + 1] = mask[2 * 4 + 2] = mask[3 * 4 + 1] = mask[3 * 4 + 2] = 1.0f;
+  const auto c = masks_box_center({mask, std::vector<float>(16, 0.0f)}, 4, 16);
+  ASSERT_TRUE(c);
+  EXPECT_DOUBLE_EQ((*c)[0], 8.0);   // x 4, w 8 -> int(4 + 4)
+  EXPECT_DOUBLE_EQ((*c)[1], 12.0);  // y 8, h 8
+  EXPECT_FALSE(masks_box_center({std::vector<float>(16, 0.0f)}, 4, 16));
+}
+
+// ---------------------------------------------------------------------------------------
+
+TEST(HumanFit, SolutionMinimisesTheReferencesTerm) {
+  // A body of random points seen from a known translation, with 2D noise.
+  HumanFrame human;
+  std::mt19937 rng(3);
+  std::uniform_real_distribution<double> u(-1, 1);
+  std::normal_distribution<double> noise(0, 2.0);
+  const double scale = 100.0, fx = 1100, fy = 1100, cx = 640, cy = 360;
+  const Vec3d truth{12, -20, 260};
+  for (int v = 0; v < 300; ++v) {
+    const std::array<float, 3> m{float(0.3 * u(rng)), float(0.9 * u(rng)), float(0.15 * u(rng))};
+    human.mesh_vertices.push_back(m);
+    const double X = scale * m[0] + truth[0], Y = scale * m[1] + truth[1], Z = scale * m[2] + truth[2];
+    human.vertices_2d.push_back({float(fx * X / Z + cx + noise(rng)), float(fy * Y / Z + cy + noise(rng))});
+  }
+  Video video;
+  video.width = 1280, video.height = 720;
+  video.body.vertex_count = 300;
+  video.body.left_palm = 1, video.body.right_palm = 2;
+  video.body.reference_height = 1.0, video.body.height_cm = 100.0;
+  video.humans = {human};
+  video.frames.resize(1);
+  const HumanTrack track = fit_human(video, fx, fy);
+  ASSERT_TRUE(track.translation_cm[0]);
+  const Vec3d x = *track.translation_cm[0];
+  EXPECT_NEAR(x[0], truth[0], 1.0);
+  EXPECT_NEAR(x[1], truth[1], 1.0);
+  EXPECT_NEAR(x[2], truth[2], 5.0);
+  const double n = 1.0 / 1000.0;
+  const double at = human_fit_energy(human, scale, x, fx, fy, cx, cy, n);
+  EXPECT_NEAR(track.fit_error[0], at, 1e-12);
+  // A minimum: every small step in every direction costs, and the gradient vanishes.
+  for (int k = 0; k < 3; ++k) {
+    for (double h : {-0.05, 0.05}) {
+      Vec3d y = x;
+      y[k] += h;
+      EXPECT_GT(human_fit_energy(human, scale, y, fx, fy, cx, cy, n), at) << k << " " << h;
+    }
+    Vec3d a = x, b = x;
+    a[k] += 1e-4, b[k] -= 1e-4;
+    const double g = (human_fit_energy(human, scale, a, fx, fy, cx, cy, n) -
+                      human_fit_energy(human, scale, b, fx, fy, cx, cy, n)) / 2e-4;
+    EXPECT_NEAR(g, 0.0, 1e-6 * std::max(1.0, at));
+  }
+  // Palms are the scaled mesh vertices moved by x.
+  ASSERT_TRUE(track.palm_cm[1][0]);
+  EXPECT_NEAR((*track.palm_cm[1][0])[2], scale * human.mesh_vertices[2][2] + x[2], 1e-9);
+}
+
+TEST(BodyNormals, FacingAndGroundFollowTheReference) {
+  // Joints of a person standing upright (camera frame: y down), facing +z.
+  std::vector<std::array<float, 3>> j(49, {0, 0, 0});
+  const BodyJoints b;
+  j[b.right_shoulder] = {-0.2f, -1.4f, 0};
+  j[b.left_shoulder] = {0.2f, -1.4f, 0};
+  j[b.right_hip] = {-0.1f, -0.9f, 0};
+  j[b.left_hip] = {0.1f, -0.9f, 0};
+  j[b.right_wrist] = {-0.25f, -1.2f, 0.5f};  // reaching forward
+  j[b.left_ankle] = {0.1f, 0, 0};
+  j[b.right_ankle] = {-0.1f, 0, 0};
+  j[b.left_big_toe] = {0.1f, 0, 0.2f};
+  j[b.right_big_toe] = {-0.1f, 0, 0.2f};
+  j[b.left_knee] = {0.1f, -0.45f, 0.02f};
+  const auto f = body_facing_normal(j, b);
+  const auto g = body_ground_normal(j, b);
+  ASSERT_TRUE(f && g);
+  EXPECT_NEAR((*f)[2], 1.0, 1e-6);   // towards where the arm reaches
+  EXPECT_NEAR((*g)[1], -1.0, 1e-6);  // up, towards the knee
+}
+
+TEST(FitConfig, FileCategoriesAndOverrides) {
+  const FitConfig c = parse_config(
+      R"({"weights": {"mask": 10, "contact": 2}, "categories": {"laptop": {"mask": 30}}})",
+      "w.json");
+  EXPECT_EQ(c.for_category("refrigerator").mask, 10);
+  EXPECT_EQ(c.for_category("laptop").mask, 30);
+  EXPECT_EQ(c.for_category("laptop").contact, 2);  // inherits the file's weights
+  Weights w = c.for_category("oven");
+  apply_weight_overrides(w, "depth=0.5,size=0");
+  EXPECT_EQ(w.depth, 0.5);
+  EXPECT_EQ(w.size, 0.0);
+  // Round trip of the printed config.
+  const FitConfig again = parse_config(config_json(c), "again.json");
+  EXPECT_EQ(again.for_category("laptop").mask, 30);
+}
+
+TEST(FitConfig, BadFilesAndOverridesAreBadInput) {
+  auto message = [](auto fn) {
+    try {
+      fn();
+    } catch (const Error& e) {
+      EXPECT_EQ(e.kind(), ErrorKind::BadInput);
+      return std::string(e.what());
+    }
+    return std::string("no error");
+  };
+  EXPECT_NE(message([] { parse_config("{", "w.json"); }).find("w.json: not valid JSON"),
+            std::string::npos);
+  EXPECT_NE(message([] { parse_config(R"({"weights": {"masq": 1}})", "w.json"); })
+                .find("unknown weight 'masq'"),
+            std::string::npos);
+  EXPECT_NE(message([] { parse_config(R"({"weights": {"mask": -1}})", "w.json"); })
+                .find("finite number >= 0"),
+            std::string::npos);
+  EXPECT_NE(message([] { parse_config(R"({"categories": {"sofa": {}}})", "w.json"); })
+                .find("unknown category 'sofa'"),
+            std::string::npos);
+  EXPECT_NE(message([] { parse_config(R"({"extra": 1})", "w.json"); }).find("unknown key"),
+            std::string::npos);
+  Weights w;
+  EXPECT_NE(message([&] { apply_weight_overrides(w, "mask"); }).find("NAME=VALUE"),
+            std::string::npos);
+  EXPECT_NE(message([&] { apply_weight_overrides(w, "mask=x"); }).find("not a number"),
+            std::string::npos);
+}
+
+}  // namespace
+}  // namespace hoifit
