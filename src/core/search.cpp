@@ -112,12 +112,20 @@ InferredWindow infer_interaction_frames(const Video& video, const HumanTrack& hu
     out.how = "fewer than two frames: no interaction window";
     return out;
   }
-  // Mask change between consecutive frames: |M_t xor M_t+1| / |M_t or M_t+1|.
+  // Mask change between consecutive frames: |M_t xor M_t+1| / |M_t or M_t+1|, on the masks
+  // reduced 4x by majority (down to 32 pixels), which removes most single-pixel boundary
+  // noise of estimated masks while a moving part still changes many reduced pixels.
+  uint32_t reduced_size = uint32_t(size);
+  while (reduced_size % 2 == 0 && reduced_size > 32 && uint32_t(size) / reduced_size < 4) {
+    reduced_size /= 2;
+  }
+  const std::vector<std::vector<float>> masks =
+      reduce_masks(video.masks, uint32_t(size), reduced_size);
   std::vector<double> change(T - 1, 0.0);
   for (std::size_t t = 0; t + 1 < T; ++t) {
     double x = 0, u = 0;
-    const auto& a = video.masks[t];
-    const auto& b = video.masks[t + 1];
+    const auto& a = masks[t];
+    const auto& b = masks[t + 1];
     for (std::size_t i = 0; i < a.size(); ++i) {
       const bool ia = a[i] > 0, ib = b[i] > 0;
       x += ia != ib;
@@ -126,11 +134,11 @@ InferredWindow infer_interaction_frames(const Video& video, const HumanTrack& hu
     change[t] = u > 0 ? x / u : 0.0;
   }
   // The noise level: the lower quartile of the changes (at least a quarter of a video is
-  // still), and a floor of 1 %.
+  // still), and a floor of 0.3 % (a drawer sliding out changes little of its silhouette).
   std::vector<double> sorted = change;
   std::sort(sorted.begin(), sorted.end());
   const double noise = sorted[sorted.size() / 4];
-  const double threshold = std::max(0.01, 3.0 * noise);
+  const double threshold = std::max(0.003, 3.0 * noise);
   // Palm near the mask: within 5 % of the mask size of a mask pixel.
   const double radius = 0.05 * size;
   std::vector<bool> near(T, false);
@@ -149,11 +157,11 @@ InferredWindow infer_interaction_frames(const Video& video, const HumanTrack& hu
       frames.insert(uint32_t(t + 1));
     }
   }
-  char text[160];
+  char text[200];
   std::snprintf(text, sizeof text,
-                "mask change > %.4f (3x the lower-quartile change %.4f, at least 0.01) with a "
-                "palm within %.1f mask pixels of the mask",
-                threshold, noise, radius);
+                "mask change at %u px > %.4f (3x the lower-quartile change %.4f, at least 0.003) "
+                "with a palm within %.1f mask pixels of the mask",
+                reduced_size, threshold, noise, radius);
   out.how = text;
   if (frames.empty()) {
     for (std::size_t t = 0; t < T; ++t) {
@@ -268,7 +276,7 @@ FitResult fit_video(const Video& input_video,
   initial[P::kX + 2] = 2.5;
   for (int k = 0; k < 3; ++k) initial[P::kScale + k] = 1.0;
   double auto_depth = 250.0;
-  std::optional<double> auto_height_px;
+  std::optional<double> auto_height_px;  // the masks' box diagonal (full-resolution pixels)
   if (options.init == InitMode::Auto) {
     Vec3d facing{}, ground{};
     double depth = 0;
@@ -312,32 +320,63 @@ FitResult fit_video(const Video& input_video,
       initial[P::kX + 0] = (u - problem.camera.cx) * auto_depth / fx / 100.0;
       initial[P::kX + 1] = (v - problem.camera.cy) * auto_depth / fy / 100.0;
     }
-    // The mask's height (median over non-empty masks), in full-resolution pixels.
-    std::vector<double> heights;
+    // The mask box's diagonal (median over non-empty masks), in full-resolution pixels.
+    std::vector<double> diagonals;
     for (const auto& mask : video.masks) {
-      int y0 = video.mask_size, y1 = -1;
+      int x0 = video.mask_size, x1 = -1, y0 = video.mask_size, y1 = -1;
       for (int y = 0; y < video.mask_size; ++y) {
         for (int x = 0; x < video.mask_size; ++x) {
           if (mask[std::size_t(y) * video.mask_size + x] > 0) {
+            x0 = std::min(x0, x), x1 = std::max(x1, x);
             y0 = std::min(y0, y), y1 = std::max(y1, y);
           }
         }
       }
-      if (y1 >= y0) heights.push_back(double(y1 - y0 + 1));
+      if (y1 >= y0) diagonals.push_back(std::hypot(double(x1 - x0 + 1), double(y1 - y0 + 1)));
     }
-    if (!heights.empty()) {
-      std::sort(heights.begin(), heights.end());
-      auto_height_px = heights[heights.size() / 2] * double(std::max(video.width, video.height)) /
-                       video.mask_size;
+    if (!diagonals.empty()) {
+      std::sort(diagonals.begin(), diagonals.end());
+      auto_height_px = diagonals[diagonals.size() / 2] *
+                       double(std::max(video.width, video.height)) / video.mask_size;
     }
   }
   std::vector<std::vector<double>> params(C, initial);
-  if (auto_height_px) {
-    const double height_cm = *auto_height_px * auto_depth / fy;
+  if (options.init == InitMode::Auto) {
+    // Per combination: the object's front is where the chosen palm touches it, so its centre
+    // lies half its depth beyond the palm. With a uniform scale s that makes the model's
+    // front diagonal (x-y extent) as long as the masks' box diagonal d_px at depth z,
+    // s = d_px z / (f e_xy), the centre's depth solves z = z_palm + s e_z / 2, i.e.
+    // z = z_palm / (1 - d_px e_z / (2 f e_xy)). Without palms: the body's depth.
     for (std::size_t c = 0; c < C; ++c) {
       const Aabb box = bounding_box(*models[combos[c].model]);
-      const double extent_y = std::max(1e-6, double(box.max[1] - box.min[1]));
-      for (int k = 0; k < 3; ++k) combos[c].ratio[k] = height_cm / extent_y;
+      const double ey = std::max(1e-6, std::hypot(double(box.max[0] - box.min[0]),
+                                                   double(box.max[1] - box.min[1])));
+      const double ez = std::max(0.0, double(box.max[2] - box.min[2]));
+      double palm = 0;
+      int n = 0;
+      for (uint32_t t : window) {
+        if (const auto& q = human.palm_cm[int(combos[c].hand)][t]) palm += (*q)[2], ++n;
+      }
+      double z = auto_depth;
+      if (n > 0 && auto_height_px) {
+        const double k = *auto_height_px * ez / (2.0 * fy * ey);
+        z = palm / n / std::max(0.2, 1.0 - k);
+      } else if (n > 0) {
+        z = palm / n;
+      }
+      std::vector<double>& p = params[c];
+      p[P::kX + 2] = z / 100.0;
+      if (problem.mask_center) {
+        const int side = std::max(video.width, video.height);
+        const double u = (*problem.mask_center)[0] - 0.5 * (side - video.width);
+        const double v = (*problem.mask_center)[1] - 0.5 * (side - video.height);
+        p[P::kX + 0] = (u - problem.camera.cx) * z / fx / 100.0;
+        p[P::kX + 1] = (v - problem.camera.cy) * z / fy / 100.0;
+      }
+      if (auto_height_px) {
+        const double height_cm = *auto_height_px * z / fy;
+        for (int k = 0; k < 3; ++k) combos[c].ratio[k] = height_cm / ey;
+      }
     }
   }
 
