@@ -19,6 +19,9 @@
 #include "hoifit/backend.hpp"
 #include "hoifit/cad.hpp"
 #include "hoifit/config.hpp"
+#include "hoifit/eval.hpp"
+#include "hoifit/render.hpp"
+#include "hoifit/synth.hpp"
 #include "hoifit/error.hpp"
 #include "hoifit/fileio.hpp"
 #include "hoifit/result.hpp"
@@ -62,6 +65,22 @@ on; the exit status is then non-zero.
   --shard I/N       only the videos whose index (0-based, in sorted order) modulo N is I
   --resume          skip videos whose result.json exists and reads back
   and every option of `hoifit fit` except --category.
+)";
+
+const char* kDemoHelp = R"(usage: hoifit demo [--out DIR] [--backend B] [--categories LIST] [options]
+The main job on an embedded default: writes a small synthetic set (the d3d preset: noisy
+2D body vertices, palms off the handle, mask noise), runs the full search over every
+combination of each video's category, prints per video the chosen combination against the
+truth and the paper's metrics table, and writes everything under DIR (default
+./hoifit-demo): data/ (videos and CAD models), results/ (result.json per video) and
+pictures/ (hoifit render's overlays, contact sheet, top view, plots).
+  --categories LIST comma-separated (default refrigerator,laptop,storage_prismatic)
+  --frames N        frames per video (default 10)
+  --seed S          synthetic data seed (default 1)
+  --iters N (default 100), --mask-size N (default 64), --backend, --device, --threads,
+  --weights, --config, --quiet: as for `hoifit fit`
+The defaults keep the demo within about 3 minutes on 2 CPU cores without a GPU; the
+accuracy benchmark (scripts/bench-accuracy.sh) uses the full settings.
 )";
 
 std::atomic<bool> g_stop{false};
@@ -193,7 +212,7 @@ class ModelCache {
 
 // Fits one video and writes its result; returns the result.
 FitResult fit_one(const std::filesystem::path& video_dir, const std::string& category_override,
-                  Common& common, ModelCache& cache, Rasterizer& rasterizer) {
+                  const Common& common, ModelCache& cache, Rasterizer& rasterizer) {
   Video video = load_video(video_dir);
   for (const auto& problem : video.problems) {
     if (common.verbosity != Verbosity::Quiet) {
@@ -365,6 +384,106 @@ int cmd_batch(const std::vector<std::string>& argv) {
   std::printf("batch: %zu videos in this shard, %zu fitted, %zu already done, %zu failed\n", mine,
               done, skipped, failures.size());
   for (const std::string& failure : failures) std::printf("  failed: %s\n", failure.c_str());
+  return failures.empty() ? 0 : 1;
+}
+
+}  // namespace hoifit::app
+
+namespace hoifit::app {
+
+int cmd_demo(const std::vector<std::string>& argv) {
+  Args args(argv,
+            {"out", "backend", "device", "categories", "frames", "seed", "iters", "mask-size",
+             "threads", "weights", "config"},
+            {"help", "quiet"});
+  if (args.has("help")) {
+    std::fputs(kDemoHelp, stdout);
+    return 0;
+  }
+  if (!args.positional().empty()) throw bad_input("demo takes no positional argument");
+  const std::filesystem::path out = args.str("out", "hoifit-demo");
+  Common common;
+  common.out = out / "results";
+  common.cad = out / "data" / "cad";
+  common.backend = args.str("backend", "auto");
+  if (common.backend != "auto" && common.backend != "vulkan" && common.backend != "cpu") {
+    throw bad_input("--backend must be auto, vulkan or cpu, not '" + common.backend + "'");
+  }
+  common.device = int(args.integer("device", -1, -1, 64));
+  common.search.iterations = uint32_t(args.integer("iters", 100, 1, 100000));
+  common.search.mask_size = uint32_t(args.integer("mask-size", 64, 1, 4096));
+  common.search.threads = unsigned(args.integer("threads", 0, 0, 1024));
+  common.config = args.has("config") ? read_config(args.str("config", "")) : default_config();
+  common.weight_overrides = args.str("weights", "");
+  {
+    Weights check = common.config.weights;
+    apply_weight_overrides(check, common.weight_overrides);
+  }
+  if (args.has("quiet")) common.verbosity = Verbosity::Quiet;
+  SynthOptions synth;
+  synth.preset = SynthPreset::D3d;
+  synth.videos = 1;
+  synth.frames = uint32_t(args.integer("frames", 10, 4, 1000));
+  synth.seed = uint64_t(args.integer("seed", 1, 0, 9007199254740991L));
+  std::stringstream list(args.str("categories", "refrigerator,laptop,storage_prismatic"));
+  for (std::string name; std::getline(list, name, ',');) {
+    if (name.empty()) continue;
+    if (!is_known_category(name)) throw bad_input("--categories: unknown category '" + name + "'");
+    synth.categories.push_back(name);
+  }
+  if (synth.categories.empty()) throw bad_input("--categories: no category given");
+  if (256 % common.search.mask_size != 0) {
+    throw bad_input("--mask-size must divide the synthetic masks' 256");
+  }
+
+  const auto start = std::chrono::steady_clock::now();
+  const std::filesystem::path data = out / "data";
+  std::printf("hoifit demo: writing %zu synthetic videos (d3d preset, %u frames) to %s\n",
+              synth.categories.size(), synth.frames, (data / "videos").string().c_str());
+  write_synth_dataset(data, synth);
+  ModelCache cache(common.cad);
+  std::unique_ptr<Rasterizer> rasterizer = make_rasterizer(common.backend, common.device);
+  std::printf("hoifit demo: backend %s; %u iterations, masks %u px\n", rasterizer->name().c_str(),
+              common.search.iterations, common.search.mask_size);
+  SigintGuard guard;
+  std::vector<std::string> failures;
+  for (const std::string& category : synth.categories) {
+    for (const auto& entry : std::filesystem::directory_iterator(data / "videos" / category)) {
+      if (!entry.is_directory()) continue;
+      try {
+        const FitResult r = fit_one(entry.path(), category, common, cache, *rasterizer);
+        const GroundTruth truth = read_ground_truth(entry.path());
+        const VideoMetrics m = evaluate_video(r, truth, category);
+        std::printf("  truth: %s part %u | chosen %s part %u (%s) | orientation %.1f deg, location "
+                    "%.1f cm, motion %.1f %s, dimensions %.1f cm\n",
+                    truth.annotation.cad_model_id.c_str(), truth.annotation.part_id,
+                    r.cad_id.c_str(), r.part, m.cad_correct ? "right model" : "WRONG model",
+                    m.orientation_deg, m.location_cm, m.motion, r.motion_unit.c_str(),
+                    m.dimension_cm);
+        RenderOptions render;
+        render.threads = common.search.threads;
+        render.video = true;
+        const RenderInputs inputs = load_render_inputs(common.out / r.video / "result.json",
+                                                       entry.path(), common.cad);
+        const RenderSummary pictures = render_result(inputs, out / "pictures" / r.video, render);
+        if (!pictures.notice.empty() && common.verbosity != Verbosity::Quiet) {
+          std::printf("  (%s)\n", pictures.notice.c_str());
+        }
+      } catch (const Error& e) {
+        if (std::string(e.what()) == kInterrupted) return interrupted();
+        failures.push_back(entry.path().string() + ": " + e.what());
+        std::fprintf(stderr, "hoifit demo: %s: FAILED: %s\n", entry.path().string().c_str(),
+                     e.what());
+      }
+    }
+  }
+  const Evaluation evaluation = evaluate_results(common.out, data / "videos");
+  std::printf("\n%s\n", format_markdown(evaluation, true).c_str());
+  const double seconds =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  std::printf("hoifit demo: done in %.0f s. Pictures: %s (per video: frame_NNNN.png, "
+              "contact_sheet.png, top_view.png, motion.png, energy.png)\n",
+              seconds, (out / "pictures").string().c_str());
   return failures.empty() ? 0 : 1;
 }
 

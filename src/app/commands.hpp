@@ -13,6 +13,7 @@ int cmd_import_partnet(const std::vector<std::string>& args);  // src/app/cmd_im
 int cmd_synth(const std::vector<std::string>& args);           // src/app/cmd_synth.cpp
 int cmd_fit(const std::vector<std::string>& args);             // src/app/cmd_fit.cpp
 int cmd_batch(const std::vector<std::string>& args);           // src/app/cmd_fit.cpp
+int cmd_demo(const std::vector<std::string>& args);            // src/app/cmd_fit.cpp
 int cmd_render(const std::vector<std::string>& args);          // src/app/cmd_render.cpp
 int cmd_eval(const std::vector<std::string>& args);            // src/app/cmd_eval.cpp
 

@@ -14,6 +14,7 @@ namespace {
 const char* kUsage = R"(usage: hoifit <command> [options]
 
 commands:
+  demo                         the main job on a small synthetic set: search, metrics, pictures
   devices                      list Vulkan devices and the one hoifit would use
   silhouette --mesh M.obj ...  render one mesh's soft silhouette (and dE/dV against a target)
   inspect VIDEO_DIR [--cad D]  what a D3D-HOI video folder holds, and every problem in it
@@ -48,6 +49,7 @@ int main(int argc, char** argv) {
     if (command == "synth") return hoifit::app::cmd_synth(args);
     if (command == "fit") return hoifit::app::cmd_fit(args);
     if (command == "batch") return hoifit::app::cmd_batch(args);
+    if (command == "demo") return hoifit::app::cmd_demo(args);
     if (command == "render") return hoifit::app::cmd_render(args);
     if (command == "eval") return hoifit::app::cmd_eval(args);
     if (command == "--version") {
