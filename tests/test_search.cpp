@@ -7,6 +7,8 @@
 
 #include <cmath>
 #include <cstdlib>
+#include <fstream>
+#include <iterator>
 
 #include "hoifit/cad.hpp"
 #include "hoifit/energy.hpp"
@@ -309,6 +311,26 @@ TEST(SearchCli, FitAndBatchWriteResultsThatReadBack) {
     EXPECT_EQ(run(target + common + bad + " --out '" + out3.string() + "'", root / "log"), 2);
     EXPECT_FALSE(std::filesystem::exists(out3 / s.video.name / "result.json"));
   }
+}
+
+TEST(SearchCli, DemoRunsEndToEndOnATinySetting) {
+  TempDir dir;
+  const auto out = dir.path() / "demo";
+  const auto log = dir.path() / "log";
+  ASSERT_EQ(run("demo --out '" + out.string() + "' --backend cpu --categories microwave --frames 4 "
+                "--iters 2 --mask-size 32 --quiet",
+                log),
+            0);
+  std::ifstream in(log);
+  const std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  EXPECT_NE(text.find("| microwave |"), std::string::npos) << text;
+  EXPECT_NE(text.find("Pictures:"), std::string::npos) << text;
+  const auto results = std::filesystem::directory_iterator(out / "results");
+  ASSERT_NE(results, std::filesystem::directory_iterator());
+  const std::string video = results->path().filename().string();
+  EXPECT_TRUE(std::filesystem::exists(out / "results" / video / "result.json"));
+  EXPECT_TRUE(std::filesystem::exists(out / "pictures" / video / "contact_sheet.png"));
+  EXPECT_TRUE(std::filesystem::exists(out / "pictures" / video / "frame_0003.png"));
 }
 
 }  // namespace
