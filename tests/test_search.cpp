@@ -271,8 +271,9 @@ TEST(SearchWindow, GtWindowNeedsJointstateAndAutoIsInferred) {
 
 // The commands: fit writes a result that reads back, batch shards and resumes, bad options
 // are refused with exit status 2.
-int run(const std::string& args, const std::filesystem::path& log) {
-  const std::string cmd = std::string("'") + HOIFIT_BINARY + "' " + args + " >'" + log.string() + "' 2>&1";
+int run(const std::string& args, const std::filesystem::path& log, const std::string& env = "") {
+  const std::string cmd =
+      env + " '" + std::string(HOIFIT_BINARY) + "' " + args + " >'" + log.string() + "' 2>&1";
   const int raw = std::system(cmd.c_str());
   return WIFEXITED(raw) ? WEXITSTATUS(raw) : -1;
 }
@@ -310,6 +311,36 @@ TEST(SearchCli, FitAndBatchWriteResultsThatReadBack) {
                                                                         : "fit '" + video.string() + "'";
     EXPECT_EQ(run(target + common + bad + " --out '" + out3.string() + "'", root / "log"), 2);
     EXPECT_FALSE(std::filesystem::exists(out3 / s.video.name / "result.json"));
+  }
+}
+
+TEST(SearchCli, DeviceLostDuringFitFallsBackToTheCpuWithBackendAuto) {
+  try {
+    make_vulkan_rasterizer();
+  } catch (const Error& e) {
+    GTEST_SKIP() << e.what();
+  }
+  SynthVideo s("microwave", SynthPreset::Clean, 4, 9);
+  const auto root = s.dir.path();
+  const std::string common = "fit '" + s.video.dir.string() + "' --cad '" + (root / "cad").string() +
+                             "' --iters 4 --mask-size 32 --quiet --model " + s.truth->id;
+  // --backend vulkan: the injected loss of the device at the 3rd render is an error (exit 5).
+  EXPECT_EQ(run(common + " --backend vulkan --out '" + (root / "a").string() + "'", root / "log",
+                "HOIFIT_FAULT=device_lost@3"),
+            5);
+  EXPECT_FALSE(std::filesystem::exists(root / "a" / s.video.name / "result.json"));
+  // --backend auto: reported, the video is fitted again on the CPU and finishes.
+  for (const char* fault : {"device_lost@3", "oom@2"}) {
+    SCOPED_TRACE(fault);
+    const auto out = root / fault;
+    EXPECT_EQ(run(common + " --backend auto --out '" + out.string() + "'", root / "log",
+                  "HOIFIT_FAULT=" + std::string(fault)),
+              0);
+    std::ifstream in(root / "log");
+    const std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+    EXPECT_NE(text.find("continuing on the CPU backend"), std::string::npos) << text;
+    const FitResult r = read_result(out / s.video.name / "result.json");
+    EXPECT_EQ(r.backend, "cpu");
   }
 }
 

@@ -264,6 +264,25 @@ FitResult fit_one(const std::filesystem::path& video_dir, const std::string& cat
   return result;
 }
 
+// fit_one, and with --backend auto a lost device or exhausted device memory switches to the
+// CPU backend (for this and every later video) and fits the video again.
+FitResult fit_with_fallback(const std::filesystem::path& video_dir, const std::string& category,
+                            const Common& common, ModelCache& cache,
+                            std::unique_ptr<Rasterizer>& rasterizer) {
+  try {
+    return fit_one(video_dir, category, common, cache, *rasterizer);
+  } catch (const Error& e) {
+    const bool device_fault =
+        e.kind() == ErrorKind::DeviceLost || e.kind() == ErrorKind::OutOfMemory;
+    if (!device_fault || common.backend != "auto" || rasterizer->name().rfind("vulkan", 0) != 0) {
+      throw;
+    }
+    std::fprintf(stderr, "hoifit: %s; continuing on the CPU backend\n", e.what());
+    rasterizer = make_cpu_rasterizer(common.search.threads);
+    return fit_one(video_dir, category, common, cache, *rasterizer);
+  }
+}
+
 int interrupted() {
   std::fprintf(stderr, "hoifit: interrupted; nothing partial was written\n");
   return 130;
@@ -292,7 +311,7 @@ int cmd_fit(const std::vector<std::string>& argv) {
   std::unique_ptr<Rasterizer> rasterizer = make_rasterizer(common.backend, common.device);
   SigintGuard guard;
   try {
-    fit_one(args.positional()[0], args.str("category", ""), common, cache, *rasterizer);
+    fit_with_fallback(args.positional()[0], args.str("category", ""), common, cache, rasterizer);
   } catch (const Error& e) {
     if (std::string(e.what()) == kInterrupted) return interrupted();
     throw;
@@ -372,7 +391,7 @@ int cmd_batch(const std::vector<std::string>& argv) {
       }
     }
     try {
-      fit_one(dir, category, common, cache, *rasterizer);
+      fit_with_fallback(dir, category, common, cache, rasterizer);
       ++done;
     } catch (const Error& e) {
       if (std::string(e.what()) == kInterrupted) return interrupted();
@@ -451,7 +470,7 @@ int cmd_demo(const std::vector<std::string>& argv) {
     for (const auto& entry : std::filesystem::directory_iterator(data / "videos" / category)) {
       if (!entry.is_directory()) continue;
       try {
-        const FitResult r = fit_one(entry.path(), category, common, cache, *rasterizer);
+        const FitResult r = fit_with_fallback(entry.path(), category, common, cache, rasterizer);
         const GroundTruth truth = read_ground_truth(entry.path());
         const VideoMetrics m = evaluate_video(r, truth, category);
         std::printf("  truth: %s part %u | chosen %s part %u (%s) | orientation %.1f deg, location "

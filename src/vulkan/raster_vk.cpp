@@ -17,6 +17,7 @@
 // RasterResult::bin_regrows). Per call the host uploads item descriptors and vertices and
 // reads back energies and vertex gradients (and silhouettes only when asked).
 #include <algorithm>
+#include <atomic>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
@@ -105,8 +106,31 @@ class VulkanRasterizer final : public Rasterizer {
     bin_capacity_ = std::max(bin_capacity_, face_stride_ * 4 + 1024);
   }
 
+  // Fault injection for tests of the callers' recovery: HOIFIT_FAULT=device_lost@N or oom@N
+  // makes the N-th render call (1-based, counted per process) fail as a lost device or an
+  // exhausted device memory would.
+  static void inject_fault() {
+    static std::atomic<uint64_t> calls{0};
+    const char* spec = std::getenv("HOIFIT_FAULT");
+    const uint64_t call = ++calls;
+    if (spec == nullptr || *spec == '\0') return;
+    const std::string text(spec);
+    const std::size_t at = text.find('@');
+    const std::string kind = text.substr(0, at);
+    const uint64_t n = at == std::string::npos ? 1 : std::strtoull(text.c_str() + at + 1, nullptr, 10);
+    if (call != n) return;
+    if (kind == "device_lost") {
+      throw Error(ErrorKind::DeviceLost, "vulkan: device lost (injected by HOIFIT_FAULT=" + text + ")");
+    }
+    if (kind == "oom") {
+      throw Error(ErrorKind::OutOfMemory,
+                  "vulkan: out of device memory (injected by HOIFIT_FAULT=" + text + ")");
+    }
+  }
+
   RasterResult render(const std::vector<RasterItem>& items, const std::vector<float>& vertices,
                       const RasterOptions& options) override {
+    inject_fault();
     check(items, vertices, options);
     RasterResult out;
     out.energy.assign(items.size(), 0.0f);
