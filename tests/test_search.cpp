@@ -3,7 +3,11 @@
 // inferred, failures are contained, and fits recover the truth.
 #include <gtest/gtest.h>
 
+#include <signal.h>
 #include <sys/wait.h>
+#include <unistd.h>
+
+#include <nlohmann/json.hpp>
 
 #include <cmath>
 #include <cstdlib>
@@ -342,6 +346,69 @@ TEST(SearchCli, DeviceLostDuringFitFallsBackToTheCpuWithBackendAuto) {
     const FitResult r = read_result(out / s.video.name / "result.json");
     EXPECT_EQ(r.backend, "cpu");
   }
+}
+
+// The result without what differs between runs (timing).
+nlohmann::json stable_result(const std::filesystem::path& path) {
+  std::ifstream in(path);
+  nlohmann::json j = nlohmann::json::parse(in);
+  j["timing"].erase("seconds");
+  j["timing"].erase("peak_rss_mb");
+  return j;
+}
+
+TEST(SearchCli, BatchKilledAndResumedEndsWithTheUninterruptedResults) {
+  TempDir dir;
+  SynthOptions options;
+  options.preset = SynthPreset::Clean;
+  options.categories = {"microwave", "oven", "trashcan"};
+  options.frames = 4;
+  write_synth_dataset(dir.path(), options);
+  const std::string common = "batch '" + (dir.path() / "videos").string() + "' --cad '" +
+                             (dir.path() / "cad").string() +
+                             "' --backend cpu --iters 15 --mask-size 32 --quiet --hand left --part 0";
+  ASSERT_EQ(run(common + " --out '" + (dir.path() / "a").string() + "'", dir.path() / "log"), 0);
+  // Start the same batch, SIGKILL it once its first video is written, resume.
+  const auto b = dir.path() / "b";
+  const auto pid_file = dir.path() / "pid";
+  const std::string start = "'" + std::string(HOIFIT_BINARY) + "' " + common + " --out '" + b.string() +
+                            "' >'" + (dir.path() / "log_b").string() + "' 2>&1 & echo $! >'" +
+                            pid_file.string() + "'";
+  ASSERT_EQ(std::system(start.c_str()), 0);
+  int pid = 0;
+  for (int i = 0; i < 100 && pid == 0; ++i) {
+    std::ifstream in(pid_file);
+    in >> pid;
+    if (pid == 0) usleep(50000);
+  }
+  ASSERT_GT(pid, 0);
+  bool killed = false;
+  for (int i = 0; i < 6000; ++i) {  // up to 5 minutes
+    bool any = false;
+    if (std::filesystem::exists(b)) {
+      for (const auto& e : std::filesystem::directory_iterator(b)) {
+        any = any || std::filesystem::exists(e.path() / "result.json");
+      }
+    }
+    if (any) {
+      killed = ::kill(pid, SIGKILL) == 0;
+      break;
+    }
+    usleep(50000);
+  }
+  int status = 0;
+  ::waitpid(pid, &status, 0);  // not our child (the shell's); harmless if it fails
+  for (int i = 0; i < 100 && ::kill(pid, 0) == 0; ++i) usleep(20000);
+  ASSERT_TRUE(killed) << "the batch ended before it could be killed";
+  ASSERT_EQ(run(common + " --resume --out '" + b.string() + "'", dir.path() / "log"), 0);
+  std::size_t compared = 0;
+  for (const auto& e : std::filesystem::directory_iterator(dir.path() / "a")) {
+    const auto other = b / e.path().filename() / "result.json";
+    ASSERT_TRUE(std::filesystem::exists(other)) << other;
+    EXPECT_EQ(stable_result(e.path() / "result.json"), stable_result(other)) << e.path().filename();
+    ++compared;
+  }
+  EXPECT_EQ(compared, 3u);
 }
 
 TEST(SearchCli, DemoRunsEndToEndOnATinySetting) {
