@@ -28,9 +28,9 @@
 //   smooth           squared frame-to-frame part motion change outside interaction frames
 //   size             ReLU(scale multiplier - 0.1)^2 (second half)
 //
-// How the defaults were chosen: the reference's published example (objmask 80, hfacing 0.5,
-// contact 1) for those three; the others by measurement on the synthetic benchmark (see the
-// note in src/core/config.cpp, which lists the runs).
+// How the defaults were chosen: mask 80, facing 0.5 and contact 1 are the reference's
+// published example; src/core/config.cpp lists the measurements made so far on the synthetic
+// benchmark (a first comparison, not yet a tuning over the whole benchmark).
 #pragma once
 #include <array>
 #include <filesystem>

@@ -2,10 +2,24 @@
 //
 // Choosing the defaults. The reference publishes only an example command line
 // (--hfacing 0.5 --contact 1.0 --objmask 80.0); the paper's per-category values are in an
-// unpublished spreadsheet. The remaining weights were set so that each term, at a typical
-// error on the synthetic benchmark (`hoifit synth --preset d3d`), is of the same order as
-// the mask term at a mask IoU of about 0.8, and then checked on the clean and d3d videos
-// (see the notes of issue 5 for the runs and figures).
+// unpublished spreadsheet. mask 80 and facing 0.5 are kept from it. The rest were compared on
+// synthetic videos with the true model given (`hoifit synth --preset d3d --categories
+// refrigerator,storage_revolute,microwave,dishwasher --frames 12 --seed 11`, then
+// `hoifit fit VIDEO --model ID --mask-size 64 --backend cpu`, errors as REFERENCE.md §6:
+// orientation deg / location cm / motion deg / dimension cm):
+//   contact 1, depth 1, size 0.1:   dishwasher 1.7/10.4/25.9/3.5, microwave 10.5/19.3/51.2/12.0,
+//                                   refrigerator 5.1/9.3/9.1/4.1, storage_revolute 49/88/47/59
+//   contact 20, depth 10, size 0.01: dishwasher 0.4/17.0/0.8/5.7, microwave 19.4/13.6/49.8/3.7,
+//                                   refrigerator 5.4/5.1/8.5/3.7, storage_revolute 11/4.3/15/5.9
+// The second set is better on three of these four noisy videos, but on clean videos
+// (tests/test_search.cpp SearchFit, 10 frames) it misses the 5 cm location bar (7.1 cm
+// refrigerator, 9.7 cm drawer chest) that the first set meets (both within 5 cm), so the
+// defaults stay the first set (the reference's example plus depth 1, size 0.1, centre 0.01,
+// range/pitch/roll/smooth 1) until scripts/bench-accuracy.sh has been run over the whole
+// benchmark; `--weights contact=20,depth=10,size=0.01` gives the second.
+// With the contact term's rigid curve transform (R_c, t_c) the contact term fixes only the
+// shape of the hand's path, and the depth term (palm against contact vertex, energy.hpp's
+// DepthMode::Contact) the distance.
 #include "hoifit/config.hpp"
 
 #include <cmath>
