@@ -21,6 +21,15 @@ endif()
 if(HOIFIT_WERROR)
   add_compile_options(-Werror)
 endif()
+# AddressSanitizer + UndefinedBehaviorSanitizer for everything built here (the library, the
+# CLI, the tests); any UB report aborts. Used in its own build directory by
+# `scripts/test.sh --sanitize` (build-asan). -g1: line numbers in the reports.
+option(HOIFIT_SANITIZE "Build with ASan and UBSan (scripts/test.sh --sanitize)" OFF)
+if(HOIFIT_SANITIZE)
+  add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer
+                      -fno-sanitize-recover=undefined -g1)
+  add_link_options(-fsanitize=address,undefined)
+endif()
 
 find_package(Vulkan REQUIRED)
 find_package(Threads REQUIRED)
@@ -132,12 +141,18 @@ if(HOIFIT_TESTS)
 endif()
 
 # ---------------------------------------------------------------------------
-# Fuzzers (libFuzzer, clang): one per reader, run briefly by ctest. Built with clang++
-# directly from the reader sources, with ASan and UBSan, when clang's libFuzzer runtime
-# exists (Debian: clang, libclang-rt-14-dev).
+# Fuzzers (libFuzzer, clang): one per reader, run briefly by ctest (fuzz.<name>) and at
+# length by scripts/fuzz.sh. Built with clang++ directly (the project's compiler may be
+# gcc), with ASan and UBSan, when clang's libFuzzer runtime exists (Debian: clang,
+# libclang-rt-14-dev). Each source is compiled once into build/fuzz/obj (with a depfile,
+# so editing a header rebuilds what includes it) and shared by the targets that link it.
+#
+# A target <name> is tests/fuzz/fuzz_<name>.cpp plus FUZZ_<name>_SOURCES (the reader
+# sources it links, under src/) and optionally FUZZ_<name>_LIBS; its seed corpus is
+# tests/fuzz/corpus/<name>/ and its libFuzzer dictionary, if any, tests/fuzz/dict/<name>.dict.
 # ---------------------------------------------------------------------------
 option(HOIFIT_FUZZ "Build the libFuzzer targets and run them in ctest (needs clang)" ON)
-set(HOIFIT_FUZZ_SECONDS 10 CACHE STRING "Seconds each fuzzer runs in ctest")
+set(HOIFIT_FUZZ_SECONDS 20 CACHE STRING "Seconds each fuzzer runs in ctest")
 if(HOIFIT_TESTS AND HOIFIT_FUZZ)
   find_program(CLANGXX NAMES clang++-14 clang++)
   set(FUZZ_OK FALSE)
@@ -152,34 +167,83 @@ if(HOIFIT_TESTS AND HOIFIT_FUZZ)
     endif()
   endif()
   if(FUZZ_OK)
-    set(S ${CMAKE_SOURCE_DIR}/src)
-    set(FUZZ_npy_SOURCES ${S}/io/npy.cpp ${S}/io/fileio.cpp)
-    set(FUZZ_obj_SOURCES ${S}/io/obj.cpp ${S}/io/fileio.cpp)
-    set(FUZZ_motion_json_SOURCES ${S}/io/cad.cpp ${S}/core/model.cpp ${S}/io/obj.cpp ${S}/io/fileio.cpp)
-    set(FUZZ_3d_info_SOURCES ${S}/io/video.cpp ${S}/io/body.cpp ${S}/io/npy.cpp ${S}/io/obj.cpp
-                             ${S}/io/fileio.cpp)
-    set(FUZZ_3d_info_LIBS -lOpenImageIO -lOpenImageIO_Util)
-    foreach(name npy obj motion_json 3d_info)
-      set(bin ${CMAKE_BINARY_DIR}/fuzz/fuzz_${name})
+    set(FUZZ_TARGETS npy obj motion_json 3d_info jointstate urdf body_json)
+    set(FUZZ_npy_SOURCES io/npy.cpp io/fileio.cpp)
+    set(FUZZ_obj_SOURCES io/obj.cpp io/fileio.cpp)
+    set(FUZZ_motion_json_SOURCES io/cad.cpp core/model.cpp io/obj.cpp io/fileio.cpp)
+    set(FUZZ_3d_info_SOURCES io/video.cpp io/body.cpp io/npy.cpp io/obj.cpp io/fileio.cpp)
+    set(FUZZ_3d_info_LIBS ${OIIO_LIBRARY} ${OIIO_UTIL_LIBRARY})
+    set(FUZZ_jointstate_SOURCES ${FUZZ_3d_info_SOURCES})
+    set(FUZZ_jointstate_LIBS ${FUZZ_3d_info_LIBS})
+    set(FUZZ_urdf_SOURCES io/partnet_urdf.cpp io/fileio.cpp)
+    set(FUZZ_urdf_LIBS $<TARGET_LINKER_FILE:tinyxml2::tinyxml2>)
+    set(FUZZ_body_json_SOURCES io/body.cpp io/fileio.cpp)
+    # config: the optimiser's weights config (include/hoifit/config.hpp, issue 7) gets its
+    # target here once its reader is final: add `config` to FUZZ_TARGETS, write
+    # tests/fuzz/fuzz_config.cpp (parse_config on the input, check_error on a refusal, as
+    # fuzz_body_json.cpp does), seed tests/fuzz/corpus/config/ (and a dict/config.dict of
+    # its keys), and uncomment, with the sources its reader actually needs:
+    # set(FUZZ_config_SOURCES core/config.cpp io/fileio.cpp)
+
+    set(FUZZ_DIR ${CMAKE_BINARY_DIR}/fuzz)
+    set(FUZZ_FLAGS -std=c++20 -g -O1 -fsanitize=fuzzer-no-link,address,undefined
+                   -fno-sanitize-recover=undefined -I${CMAKE_SOURCE_DIR}/include
+                   -I${CMAKE_SOURCE_DIR}/src -I${CMAKE_SOURCE_DIR}/tests/fuzz)
+    # One rule per object, owned by the target fuzz_objects (a rule listed in several
+    # targets that build in parallel would race).
+    set(FUZZ_OBJECTS)
+    set(FUZZ_LIST "")
+    foreach(name ${FUZZ_TARGETS})
+      set(FUZZ_${name}_OBJECTS)
+      foreach(src tests/fuzz/fuzz_${name}.cpp ${FUZZ_${name}_SOURCES})
+        if(NOT src MATCHES "^tests/")
+          set(src src/${src})
+        endif()
+        set(obj ${FUZZ_DIR}/obj/${src}.o)
+        if(NOT obj IN_LIST FUZZ_OBJECTS)
+          get_filename_component(obj_dir ${obj} DIRECTORY)
+          file(MAKE_DIRECTORY ${obj_dir})
+          add_custom_command(
+            OUTPUT ${obj}
+            COMMAND ${CLANGXX} ${FUZZ_FLAGS} -MD -MF ${obj}.d -c ${CMAKE_SOURCE_DIR}/${src}
+                    -o ${obj}
+            DEPENDS ${CMAKE_SOURCE_DIR}/${src}
+            DEPFILE ${obj}.d
+            COMMENT "fuzz: clang++ ${src}"
+            VERBATIM)
+          list(APPEND FUZZ_OBJECTS ${obj})
+        endif()
+        list(APPEND FUZZ_${name}_OBJECTS ${obj})
+      endforeach()
+    endforeach()
+    add_custom_target(fuzz_objects DEPENDS ${FUZZ_OBJECTS})
+    add_custom_target(fuzzers ALL)
+    foreach(name ${FUZZ_TARGETS})
+      set(bin ${FUZZ_DIR}/fuzz_${name})
       add_custom_command(
         OUTPUT ${bin}
-        COMMAND ${CMAKE_COMMAND} -E make_directory ${CMAKE_BINARY_DIR}/fuzz
-        COMMAND ${CLANGXX} -std=c++20 -g -O1 -fsanitize=fuzzer,address,undefined
-                -fno-sanitize-recover=undefined -I${CMAKE_SOURCE_DIR}/include
-                ${CMAKE_SOURCE_DIR}/tests/fuzz/fuzz_${name}.cpp ${FUZZ_${name}_SOURCES}
+        COMMAND ${CLANGXX} -fsanitize=fuzzer,address,undefined ${FUZZ_${name}_OBJECTS}
                 ${FUZZ_${name}_LIBS} -o ${bin}
-        DEPENDS ${CMAKE_SOURCE_DIR}/tests/fuzz/fuzz_${name}.cpp ${FUZZ_${name}_SOURCES}
-        COMMENT "fuzzer fuzz_${name}"
+        DEPENDS ${FUZZ_${name}_OBJECTS}
+        COMMENT "fuzz: link fuzz_${name}"
         VERBATIM)
-      add_custom_target(fuzz_${name} ALL DEPENDS ${bin})
+      add_custom_target(fuzz_${name} DEPENDS ${bin})
+      add_dependencies(fuzz_${name} fuzz_objects)
+      add_dependencies(fuzzers fuzz_${name})
+      set(dict ${CMAKE_SOURCE_DIR}/tests/fuzz/dict/${name}.dict)
+      if(NOT EXISTS ${dict})
+        set(dict "")
+      endif()
       add_test(NAME fuzz.${name}
                COMMAND ${CMAKE_SOURCE_DIR}/scripts/run-fuzzer.sh ${bin} ${HOIFIT_FUZZ_SECONDS}
-                       ${CMAKE_SOURCE_DIR}/tests/fuzz/corpus/${name}
-                       ${CMAKE_BINARY_DIR}/fuzz/work_${name})
-      set_tests_properties(fuzz.${name} PROPERTIES TIMEOUT 300)
+                       ${CMAKE_SOURCE_DIR}/tests/fuzz/corpus/${name} ${FUZZ_DIR}/work_${name}
+                       ${dict})
+      set_tests_properties(fuzz.${name} PROPERTIES TIMEOUT 300 LABELS fuzz)
+      string(APPEND FUZZ_LIST "${name}\n")
     endforeach()
+    # For scripts/fuzz.sh: the targets, one per line.
+    file(WRITE ${FUZZ_DIR}/targets.txt "${FUZZ_LIST}")
   else()
     message(STATUS "libFuzzer not available (install clang and libclang-rt-14-dev): no fuzz tests")
   endif()
 endif()
-

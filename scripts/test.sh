@@ -3,10 +3,51 @@
 # lavapipe (CPU Vulkan) with the Khronos validation layer on: a validation warning or error
 # fails the test that caused it. HOIFIT_TEST_ICD=system tests the system's Vulkan driver
 # instead (e.g. a GPU). Synchronisation validation is on too (HOIFIT_VALIDATION=sync; =1 for
-# the core checks only).
+# the core checks only). Arguments after the options go to ctest (e.g. -R Raster).
+#
+# --sanitize: the same suite built with ASan and UBSan (HOIFIT_SANITIZE=ON) in its own
+# build directory (HOIFIT_SANITIZE_BUILD_DIR, default build-asan), without the fuzz tests
+# (the fuzzers are sanitized builds already and run in the normal suite). A sanitizer report
+# (memory error, undefined behaviour, a leak at exit) fails the test it happens in. Two
+# differences from the normal run:
+#  - core validation only (HOIFIT_VALIDATION=1): the validation layer's synchronisation
+#    checks leak (14 blocks, ~3.8 KB per instance) from a library the loader has unloaded
+#    by exit, which LeakSanitizer can neither name nor be told to ignore; sync validation
+#    is checked by the normal run;
+#  - the slowest test is skipped (sanitize_skip below): SearchFit.CleanVideoWithTheTrue-
+#    ModelIsRecovered takes ~270 s under ASan (~5x the next slowest) and runs the same
+#    search code as the other Search* tests, which do run.
 set -euo pipefail
 cd "$(dirname "$0")/.."
-scripts/setup.sh
+
+sanitize=0
+if [ "${1:-}" = "--sanitize" ]; then
+  sanitize=1
+  shift
+fi
+
+if [ "$sanitize" -eq 0 ]; then
+  scripts/setup.sh
+  build=${HOIFIT_BUILD_DIR:-build}
+else
+  build=${HOIFIT_SANITIZE_BUILD_DIR:-build-asan}
+  # Record the options in build-asan's cache first (a configure that fails for missing
+  # packages still records them), so that setup.sh's configure keeps them; then configure
+  # once more with them, in case setup.sh had to create the directory itself.
+  opts=(-DCMAKE_BUILD_TYPE=Release -DHOIFIT_SANITIZE=ON -DHOIFIT_FUZZ=OFF)
+  cmake -S . -B "$build" "${opts[@]}" >/dev/null 2>&1 || true
+  HOIFIT_BUILD_DIR=$build scripts/setup.sh
+  cmake -S . -B "$build" "${opts[@]}" >/dev/null
+  cmake --build "$build" -j "$(nproc)"
+  grep -q '^HOIFIT_SANITIZE:BOOL=ON$' "$build/CMakeCache.txt" ||
+    { echo "test: $build is not a sanitized build"; exit 1; }
+
+  export ASAN_OPTIONS=${ASAN_OPTIONS:-detect_leaks=1:check_initialization_order=1:strict_init_order=1}
+  export UBSAN_OPTIONS=${UBSAN_OPTIONS:-print_stacktrace=1:halt_on_error=1}
+  export HOIFIT_VALIDATION=${HOIFIT_VALIDATION:-1}
+  sanitize_skip='^SearchFit\.CleanVideoWithTheTrueModelIsRecovered$'
+  set -- -E "$sanitize_skip" "$@"
+fi
 
 if [ "${HOIFIT_TEST_ICD:-lavapipe}" = "lavapipe" ]; then
   icd=/usr/share/vulkan/icd.d/lvp_icd.x86_64.json
@@ -18,4 +59,4 @@ export HOIFIT_VALIDATION=${HOIFIT_VALIDATION:-sync}
 # the machine's cores so parallel tests do not oversubscribe.
 export LP_NUM_THREADS=${LP_NUM_THREADS:-$(nproc)}
 
-ctest --test-dir "${HOIFIT_BUILD_DIR:-build}" -j "$(nproc)" --output-on-failure "$@"
+ctest --test-dir "$build" -j "$(nproc)" --output-on-failure "$@"

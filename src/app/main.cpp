@@ -26,6 +26,7 @@ commands:
   render RESULT_DIR --video V  pictures of a fit (--cad D --out O): overlays, plots, mp4
   eval OUT_DIR --data DATA     the paper's metrics of the results (--format md|csv|json)
   bench raster                 renderer throughput, CPU and Vulkan
+  bench search                 the whole search's throughput, CPU and Vulkan
 
 Run `hoifit <command> --help` for its options.
 )";

@@ -18,6 +18,12 @@ constexpr std::uint64_t kMaxBodyJsonBytes = 1 << 20;
 
 using nlohmann::json;
 
+// A key of the file as messages show it: a JSON string ("nose"), so that one holding a
+// newline or a control character ("\n") still gives a one-line message.
+std::string key_text(const std::string& key) {
+  return json(key).dump(-1, ' ', false, json::error_handler_t::replace);
+}
+
 class BodyJsonParser {
  public:
   explicit BodyJsonParser(std::string_view name) : name_(name) {}
@@ -26,7 +32,7 @@ class BodyJsonParser {
     json root;
     try {
       root = json::parse(text);
-    } catch (const json::parse_error& e) {
+    } catch (const json::exception& e) {  // parse_error, or out_of_range for 1e999
       fail(std::string("not valid JSON (") + e.what() + ")");
     }
     if (!root.is_object()) fail("expected a JSON object at the top level");
@@ -47,8 +53,8 @@ class BodyJsonParser {
       } else if (key == "height_cm") {
         layout.height_cm = number(value, key);
       } else {
-        fail("unknown key \"" + key +
-             "\" (expected vertex_count, joint_count, palms, joints, reference_height, "
+        fail("unknown key " + key_text(key) +
+             " (expected vertex_count, joint_count, palms, joints, reference_height, "
              "height_cm)");
       }
     }
@@ -84,7 +90,7 @@ class BodyJsonParser {
       } else if (key == "right") {
         layout.right_palm = index(index_value, "palms.right");
       } else {
-        fail("palms: unknown key \"" + key + "\" (expected left, right)");
+        fail("palms: unknown key " + key_text(key) + " (expected left, right)");
       }
     }
   }
@@ -104,7 +110,7 @@ class BodyJsonParser {
         for (const BodyJointField& field : kBodyJointFields) {
           names += (names.empty() ? "" : ", ") + std::string(field.name);
         }
-        fail("joints: unknown joint \"" + key + "\" (expected one of " + names + ")");
+        fail("joints: unknown joint " + key_text(key) + " (expected one of " + names + ")");
       }
     }
   }
@@ -142,6 +148,10 @@ void validate_body_layout(const BodyLayout& layout, std::string_view name) {
   };
   check_height(layout.reference_height, "reference_height");
   check_height(layout.height_cm, "height_cm");
+  // Both finite and positive, yet their ratio may overflow (1e300 / 1e-300).
+  if (!std::isfinite(layout.scale_to_cm())) {
+    throw bad_input(prefix + "height_cm / reference_height is not a finite scale");
+  }
 }
 
 BodyLayout parse_body_json(std::string_view text, std::string_view name) {

@@ -23,6 +23,11 @@ using tinyxml2::XMLElement;
   throw bad_input(name + ":line " + std::to_string(line) + ": " + what);
 }
 
+// A link or joint name as messages show it: in single quotes, control characters and
+// backslashes escaped (a name may hold any character, "&#10;" included), so that every
+// message stays on one line.
+std::string name_text(std::string_view text) { return quote_excerpt(text, 80); }
+
 // The whitespace-separated numbers of an attribute value, each finite.
 std::vector<double> parse_numbers(std::string_view text, const std::string& name, int line,
                                   const std::string& what) {
@@ -102,7 +107,7 @@ UrdfLink parse_link(const XMLElement& element, const std::string& name) {
   UrdfLink link;
   link.name = required_name(element, name, "<link>");
   link.line = element.GetLineNum();
-  const std::string what = "link '" + link.name + "'";
+  const std::string what = "link " + name_text(link.name);
   for (const XMLElement* visual = element.FirstChildElement("visual"); visual != nullptr;
        visual = visual->NextSiblingElement("visual")) {
     UrdfVisual v;
@@ -134,7 +139,7 @@ UrdfJoint parse_joint(const XMLElement& element, const std::string& name) {
   UrdfJoint joint;
   joint.name = required_name(element, name, "<joint>");
   joint.line = element.GetLineNum();
-  const std::string what = "joint '" + joint.name + "'";
+  const std::string what = "joint " + name_text(joint.name);
   const char* type = element.Attribute("type");
   const auto it = kTypes.find(type == nullptr ? "" : type);
   if (it == kTypes.end())
@@ -172,16 +177,16 @@ void build_tree(Urdf& urdf, const std::string& name) {
     const UrdfJoint& joint = urdf.joints[j];
     const int parent = urdf.link_index(joint.parent);
     const int child = urdf.link_index(joint.child);
-    const std::string what = "joint '" + joint.name + "'";
+    const std::string what = "joint " + name_text(joint.name);
     if (parent < 0)
-      fail_at(name, joint.line, what + ": unknown parent link '" + joint.parent + "'");
-    if (child < 0) fail_at(name, joint.line, what + ": unknown child link '" + joint.child + "'");
+      fail_at(name, joint.line, what + ": unknown parent link " + name_text(joint.parent));
+    if (child < 0) fail_at(name, joint.line, what + ": unknown child link " + name_text(joint.child));
     if (parent == child)
-      fail_at(name, joint.line, what + ": link '" + joint.child + "' is its own parent");
+      fail_at(name, joint.line, what + ": link " + name_text(joint.child) + " is its own parent");
     if (urdf.parent_joint[size_t(child)] >= 0)
       fail_at(name, joint.line,
-              what + ": link '" + joint.child + "' already has parent joint '" +
-                  urdf.joints[size_t(urdf.parent_joint[size_t(child)])].name + "'");
+              what + ": link " + name_text(joint.child) + " already has parent joint " +
+                  name_text(urdf.joints[size_t(urdf.parent_joint[size_t(child)])].name));
     urdf.parent_joint[size_t(child)] = int(j);
     urdf.child_joints[size_t(parent)].push_back(int(j));
   }
@@ -204,14 +209,14 @@ void build_tree(Urdf& urdf, const std::string& name) {
     for (const int l : urdf.topological_order) reached[size_t(l)] = true;
     for (size_t l = 0; l < n; ++l)
       if (!reached[l])
-        throw bad_input(name + ": the joints form a cycle (through link '" + urdf.links[l].name +
-                        "')");
+        throw bad_input(name + ": the joints form a cycle (through link " +
+                        name_text(urdf.links[l].name) + ")");
   }
   if (roots.size() != 1)
     throw bad_input(name + ": " + std::to_string(roots.size()) +
-                    " root links (one link must be the ancestor of all others): '" +
-                    urdf.links[size_t(roots[0])].name + "', '" + urdf.links[size_t(roots[1])].name +
-                    "'" + (roots.size() > 2 ? ", ..." : ""));
+                    " root links (one link must be the ancestor of all others): " +
+                    name_text(urdf.links[size_t(roots[0])].name) + ", " +
+                    name_text(urdf.links[size_t(roots[1])].name) + (roots.size() > 2 ? ", ..." : ""));
   urdf.root = roots[0];
 }
 
@@ -259,7 +264,7 @@ Urdf parse_urdf(std::string_view text, const std::string& name) {
        e = e->NextSiblingElement("link")) {
     UrdfLink link = parse_link(*e, name);
     if (!link_names.insert(link.name).second)
-      fail_at(name, link.line, "duplicate link name '" + link.name + "'");
+      fail_at(name, link.line, "duplicate link name " + name_text(link.name));
     urdf.links.push_back(std::move(link));
   }
   if (urdf.links.empty()) throw bad_input(name + ": no <link> elements");
@@ -267,7 +272,7 @@ Urdf parse_urdf(std::string_view text, const std::string& name) {
        e = e->NextSiblingElement("joint")) {
     UrdfJoint joint = parse_joint(*e, name);
     if (!joint_names.insert(joint.name).second)
-      fail_at(name, joint.line, "duplicate joint name '" + joint.name + "'");
+      fail_at(name, joint.line, "duplicate joint name " + name_text(joint.name));
     urdf.joints.push_back(std::move(joint));
   }
   build_tree(urdf, name);
@@ -291,7 +296,7 @@ std::map<std::string, std::string> parse_semantics(std::string_view text, const 
       fail_at(name, line_number,
               "expected '<link> <joint kind> <label>', got " + quote_excerpt(line, 60));
     if (!labels.emplace(std::string(words[0]), std::string(words[2])).second)
-      fail_at(name, line_number, "link '" + std::string(words[0]) + "' is listed twice");
+      fail_at(name, line_number, "link " + name_text(words[0]) + " is listed twice");
   }
   return labels;
 }
@@ -301,8 +306,9 @@ std::map<std::string, std::string> parse_mobility_v2(std::string_view text,
   nlohmann::json doc;
   try {
     doc = nlohmann::json::parse(text);
-  } catch (const nlohmann::json::parse_error& e) {
-    // nlohmann's message already says where ("at line L, column C").
+  } catch (const nlohmann::json::exception& e) {
+    // parse_error, or out_of_range for a number beyond double (1e999). nlohmann's message
+    // already says where ("at line L, column C").
     throw bad_input(name + ": malformed JSON: " + e.what());
   }
   if (!doc.is_array()) throw bad_input(name + ": expected a JSON array of parts");

@@ -1,12 +1,13 @@
 // libFuzzer entry point for the motion.json reader: any input must either parse into
-// entries with unit axes, finite ordered limits, or throw hoifit::Error; any other
-// exception, crash or sanitizer report is a bug. Built and run by ctest when clang's
+// entries with unit axes, finite ordered limits, or throw a clean hoifit::Error
+// (fuzz_check.hpp); any other exception, crash or sanitizer report is a bug. Built and run by ctest when clang's
 // libFuzzer is available (CMakeLists.txt, HOIFIT_FUZZ).
 #include <cmath>
 #include <cstdint>
 #include <cstdlib>
 #include <string_view>
 
+#include "fuzz_check.hpp"
 #include "hoifit/cad.hpp"
 #include "hoifit/error.hpp"
 
@@ -21,7 +22,8 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
           !std::isfinite(j.upper))
         std::abort();
     }
-  } catch (const hoifit::Error&) {
+  } catch (const hoifit::Error& e) {
+    hoifit::fuzz::check_error(e, "fuzz/motion.json");
   }
   return 0;
 }

@@ -1,5 +1,6 @@
 // libFuzzer entry point for the .npy reader: any input must either parse into a consistent
-// NpyArray or throw hoifit::Error; any other exception, crash or sanitizer report is a bug.
+// NpyArray or throw a clean hoifit::Error (fuzz_check.hpp); any other exception, crash or
+// sanitizer report is a bug.
 // Built and run by ctest when clang's libFuzzer is available (CMakeLists.txt, HOIFIT_FUZZ); by hand:
 //   clang++ -std=c++20 -g -O1 -fsanitize=fuzzer,address,undefined -Iinclude \
 //     tests/fuzz/fuzz_npy.cpp src/io/npy.cpp src/io/fileio.cpp -o fuzz_npy
@@ -7,6 +8,7 @@
 #include <cstdlib>
 #include <string_view>
 
+#include "fuzz_check.hpp"
 #include "hoifit/error.hpp"
 #include "hoifit/npy.hpp"
 
@@ -17,7 +19,8 @@ template <class F>
 void allow_error(F&& f) {
   try {
     f();
-  } catch (const hoifit::Error&) {
+  } catch (const hoifit::Error& e) {
+    hoifit::fuzz::check_error(e, "fuzz.npy");
   }
 }
 
@@ -28,7 +31,8 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   hoifit::NpyArray arr;
   try {
     arr = hoifit::parse_npy(bytes, "fuzz.npy");
-  } catch (const hoifit::Error&) {
+  } catch (const hoifit::Error& e) {
+    hoifit::fuzz::check_error(e, "fuzz.npy");
     return 0;
   }
   if (arr.bytes.size() != arr.size() * hoifit::dtype_size(arr.dtype)) std::abort();

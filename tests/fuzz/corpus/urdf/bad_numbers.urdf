@@ -1,0 +1,1 @@
+<robot name="r"><link name="a"><visual><origin xyz="1 nan 2" rpy="inf 0 0"/><geometry><mesh filename="m.obj" scale="1e999 1 1"/></geometry></visual></link><link name="b"/><joint name="j" type="prismatic"><parent link="a"/><child link="b"/><axis xyz="0 0 0"/><limit lower="1" upper="-1"/></joint></robot>

@@ -1,0 +1,1 @@
+<robot><link name="a"/><link name="a"/><joint name="j" type="hinge"/></robot>

@@ -1,0 +1,1 @@
+<robot name="r"><link name="a"/><link name="b"/><link name="c"/><joint name="j0" type="floating"><parent link="a"/><child link="b"/></joint><joint name="j1" type="planar"><parent link="b"/><child link="c"/><axis xyz="0 0 2e-3"/></joint></robot>
