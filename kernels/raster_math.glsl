@@ -88,19 +88,21 @@ KERNEL real2 row_span(FaceGeom g, real y, real r) {
   return real2(lo, hi);
 }
 
-// Squared distance from p to the segment a-b; t is the clamped projection parameter.
-KERNEL real segment_distance2(real2 p, real2 a, real2 b, real inv_len2, OUT(real) t) {
+// Squared distance from p to the segment a-b; t is the clamped projection parameter and
+// qp = q - p, q = a + t (b - a) the nearest point.
+KERNEL real segment_distance2(real2 p, real2 a, real2 b, real inv_len2, OUT(real) t, OUT(real2) qp) {
   real2 ab = b - a;
   t = clamp(dot(p - a, ab) * inv_len2, real(0), real(1));
-  real2 q = a + t * ab - p;
-  return dot(q, q);
+  qp = a + t * ab - p;
+  return dot(qp, qp);
 }
 
 // True when p lies strictly inside the face, whatever its winding.
 KERNEL bool strictly_inside(real2 p, FaceGeom g) {
-  return edge_function(g.v1, g.v2, p) * g.orient > real(0) &&
-         edge_function(g.v2, g.v0, p) * g.orient > real(0) &&
-         edge_function(g.v0, g.v1, p) * g.orient > real(0);
+  bool a = edge_function(g.v1, g.v2, p) * g.orient > real(0);
+  bool b = edge_function(g.v2, g.v0, p) * g.orient > real(0);
+  bool c = edge_function(g.v0, g.v1, p) * g.orient > real(0);
+  return a && b && c;
 }
 
 // Inside or on the boundary (hard coverage at pixel centres).
@@ -114,11 +116,12 @@ KERNEL bool covers(real2 p, real2 v0, real2 v1, real2 v2) {
 
 // Where p is relative to a face: the squared distance (pixels^2) to its nearest edge,
 // which edge (0 = (v0,v1), 1 = (v1,v2), 2 = (v2,v0); ties go to the lower number), the
-// parameter t of the nearest point on it, and whether p is strictly inside.
+// parameter t of the nearest point q on it, qp = q - p, and whether p is strictly inside.
 struct EdgeHit {
   real d;
   int edge;
   real t;
+  real2 qp;
   bool inside;
 };
 
@@ -126,15 +129,20 @@ KERNEL EdgeHit nearest_edge(real2 p, FaceGeom g) {
   real t0;
   real t1;
   real t2;
-  real d0 = segment_distance2(p, g.v0, g.v1, g.inv_len2.x, t0);
-  real d1 = segment_distance2(p, g.v1, g.v2, g.inv_len2.y, t1);
-  real d2 = segment_distance2(p, g.v2, g.v0, g.inv_len2.z, t2);
+  real2 q0;
+  real2 q1;
+  real2 q2;
+  real d0 = segment_distance2(p, g.v0, g.v1, g.inv_len2.x, t0, q0);
+  real d1 = segment_distance2(p, g.v1, g.v2, g.inv_len2.y, t1, q1);
+  real d2 = segment_distance2(p, g.v2, g.v0, g.inv_len2.z, t2, q2);
+  // Selects rather than branches (the CPU backend's pixel loops vectorise).
+  bool c1 = d1 < d0;
+  bool c2 = d2 < (c1 ? d1 : d0);
   EdgeHit h;
-  h.edge = 0;
-  h.t = t0;
-  h.d = d0;
-  if (d1 < h.d) { h.d = d1; h.edge = 1; h.t = t1; }
-  if (d2 < h.d) { h.d = d2; h.edge = 2; h.t = t2; }
+  h.d = c2 ? d2 : (c1 ? d1 : d0);
+  h.edge = c2 ? 2 : (c1 ? 1 : 0);
+  h.t = c2 ? t2 : (c1 ? t1 : t0);
+  h.qp = real2(c2 ? q2.x : (c1 ? q1.x : q0.x), c2 ? q2.y : (c1 ? q1.y : q0.y));
   h.inside = strictly_inside(p, g);
   return h;
 }
@@ -144,20 +152,18 @@ KERNEL real signed_distance2(EdgeHit h) { return h.inside ? -h.d : h.d; }
 KERNEL real signed_distance2(real2 p, FaceGeom g) { return signed_distance2(nearest_edge(p, g)); }
 
 // Adds upstream * d(signed_distance2)/d(v0, v1, v2) to g0, g1, g2, for p's EdgeHit h. The
-// squared distance to the nearest point q = a + t (b - a) of the nearest edge has
+// squared distance to the nearest point q = a + t (b - a) of the nearest edge (a, b) has
 // d/da = -2 (p - q)(1 - t) and d/db = -2 (p - q) t (t is stationary or clamped, so it
-// contributes nothing).
-KERNEL void signed_distance2_grad(real2 p, FaceGeom g, EdgeHit h, real upstream, INOUT(real2) g0,
-                           INOUT(real2) g1, INOUT(real2) g2) {
+// contributes nothing). Edge 0 is (v0, v1), 1 is (v1, v2), 2 is (v2, v0). Written with
+// scalar selects (the CPU backend's pixel loops vectorise).
+KERNEL void signed_distance2_grad(EdgeHit h, real upstream, INOUT(real2) g0, INOUT(real2) g1,
+                                  INOUT(real2) g2) {
   real s = h.inside ? -upstream : upstream;
-  real2 a = h.edge == 0 ? g.v0 : (h.edge == 1 ? g.v1 : g.v2);
-  real2 b = h.edge == 0 ? g.v1 : (h.edge == 1 ? g.v2 : g.v0);
-  real2 r = (a + h.t * (b - a) - p) * (real(2) * s);  // = -2 (p - q) * s
-  real2 ga = r * (real(1) - h.t);
-  real2 gb = r * h.t;
-  g0 += h.edge == 0 ? ga : (h.edge == 2 ? gb : real2(real(0)));
-  g1 += h.edge == 1 ? ga : (h.edge == 0 ? gb : real2(real(0)));
-  g2 += h.edge == 2 ? ga : (h.edge == 1 ? gb : real2(real(0)));
+  real2 r = h.qp * (real(2) * s);  // = -2 (p - q) * s
+  real ta = real(1) - h.t;
+  g0 += r * (h.edge == 0 ? ta : (h.edge == 2 ? h.t : real(0)));
+  g1 += r * (h.edge == 1 ? ta : (h.edge == 0 ? h.t : real(0)));
+  g2 += r * (h.edge == 2 ? ta : (h.edge == 1 ? h.t : real(0)));
 }
 
 // D = sigmoid(-d / sigma) and its complement 1 - D, both without overflow or cancellation:

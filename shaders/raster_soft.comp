@@ -171,7 +171,7 @@ void main() {
           soft_probability(d, P.inv_sigma, D, Dc);
           bool use = column && d <= P.blur2;
           // dS/dd = -D T / sigma; g holds dE/dS * T (zero for inactive pixels).
-          signed_distance2_grad(p, geom, h, use ? -g[k] * D * P.inv_sigma * P.ndc_scale2 : 0.0,
+          signed_distance2_grad(h, use ? -g[k] * D * P.inv_sigma * P.ndc_scale2 : 0.0,
                                 a0, a1, a2);
         }
         a0 = subgroupAdd(a0);

@@ -26,7 +26,6 @@ using kernels::d::nearest_edge;
 using kernels::d::perspective_depth;
 using kernels::d::pixel_loss;
 using kernels::d::project_point;
-using kernels::d::row_span;
 using kernels::d::projection_grad;
 using kernels::d::signed_distance2;
 using kernels::d::signed_distance2_grad;
@@ -39,7 +38,6 @@ using kernels::f::nearest_edge;
 using kernels::f::perspective_depth;
 using kernels::f::pixel_loss;
 using kernels::f::project_point;
-using kernels::f::row_span;
 using kernels::f::projection_grad;
 using kernels::f::signed_distance2;
 using kernels::f::signed_distance2_grad;
@@ -192,16 +190,11 @@ struct SoftRasterCpu<R>::Impl {
     w.tile_within.assign(tiles, 0);
   }
 
-  // The columns of [xa, xb] whose pixel centres on row py can be within the blur radius of
-  // the face (kernels: row_span).
-  std::pair<int, int> span_in(const Face<R>& fc, R py, int xa, int xb) const {
-    const auto span = row_span(fc.geom, py, blur_pixels);
-    const R lo = std::ceil(std::clamp(span.x - R(0.5), R(xa), R(xb + 1)));
-    const R hi = std::floor(std::clamp(span.y - R(0.5), R(xa - 1), R(xb)));
-    return {int(lo), int(hi)};
-  }
-
-  // Stage B for one tile.
+  // Stage B for one tile. The loops over a tile row's TILE pixels are written lane by lane
+  // without branches (selects instead), so that gcc turns them into SIMD over the row (16
+  // floats per AVX-512 register); a pixel beyond the blur radius of a face is masked out
+  // of the product (its distance test is the same as the scalar loop's `continue`). Pixels
+  // of a partial tile beyond the image are computed and never read.
   void raster_tile(const RasterItem& it, Work<R>& w, int tile, const RasterOptions& o,
                    uint32_t loss, float* silhouette) {
     const int tx = tile % tiles_x, ty = tile / tiles_x;
@@ -209,33 +202,37 @@ struct SoftRasterCpu<R>::Impl {
     const int x1 = std::min(x0 + TILE, int(scene->width)) - 1;
     const int y1 = std::min(y0 + TILE, int(scene->height)) - 1;
     const R inv_sigma = R(1) / R(o.sigma);
-    R T[kTilePixels];
-    R g[kTilePixels];
+    const R nscale = ndc_scale2, radius2 = blur2;
+    alignas(64) R T[kTilePixels];
+    alignas(64) R g[kTilePixels];
+    alignas(64) R px[TILE];
+    for (int l = 0; l < TILE; ++l) px[l] = R(x0 + l) + R(0.5);
     std::fill(T, T + kTilePixels, R(1));
     std::fill(g, g + kTilePixels, R(0));
     const uint32_t b0 = w.tile_start[tile], b1 = w.tile_start[tile + 1];
     uint64_t pairs = 0;
-    int within = 0;  // pairs within the blur radius
+    uint64_t within = 0;  // pairs within the blur radius
     for (uint32_t s = b0; s < b1; ++s) {
       const Face<R>& fc = w.faces[w.bin[s]];
       const int xa = std::max(x0, fc.rmin.x), xb = std::min(x1, fc.rmax.x);
       const int ya = std::max(y0, fc.rmin.y), yb = std::min(y1, fc.rmax.y);
       if (xa > xb || ya > yb) continue;
       pairs += uint64_t(xb - xa + 1) * (yb - ya + 1);
-      // Only the pairs within the blur radius pay for the exp; row_span skips the pixels
-      // beyond an edge's line by more than the radius.
+      const auto geom = fc.geom;
       for (int y = ya; y <= yb; ++y) {
-        R* row = T + (y - y0) * TILE - x0;
+        R* row = T + (y - y0) * TILE;
         const R py = R(y) + R(0.5);
-        const auto [sa, sb] = span_in(fc, py, xa, xb);
-        for (int x = sa; x <= sb; ++x) {
-          const R d = signed_distance2(V2(R(x) + R(0.5), py), fc.geom) * ndc_scale2;
-          if (d > blur2) continue;
+        int count = 0;
+#pragma omp simd reduction(+ : count) aligned(row, px : 64)
+        for (int l = 0; l < TILE; ++l) {
+          const R d = signed_distance2(V2(px[l], py), geom) * nscale;
           R D, Dc;
           soft_probability(d, inv_sigma, D, Dc);
-          row[x] *= Dc;
-          ++within;
+          const bool in = !(d > radius2);
+          row[l] = in ? row[l] * Dc : row[l];
+          count += in ? 1 : 0;
         }
+        within += uint64_t(count);
       }
     }
     const float* mask = loss != kernels::abi::LOSS_NONE ? scene->masks[it.mask].data() : nullptr;
@@ -256,33 +253,51 @@ struct SoftRasterCpu<R>::Impl {
       }
     w.tile_energy[tile] = energy;
     w.tile_pairs[tile] = pairs;
-    w.tile_within[tile] = uint64_t(within);
+    w.tile_within[tile] = within;
     if (!o.gradients || !mask) return;
+    // Which rows have a pixel with a gradient (a row without adds nothing).
+    bool row_active[TILE];
+    for (int r = 0; r < TILE; ++r) {
+      bool a = false;
+      for (int l = 0; l < TILE; ++l) a |= g[r * TILE + l] != R(0);
+      row_active[r] = a;
+    }
     for (uint32_t s = b0; s < b1; ++s) {
       const Face<R>& fc = w.faces[w.bin[s]];
-      V2 g0(0), g1(0), g2(0);
+      // Per-lane partial sums of d/d(p0, p1, p2), summed over the lanes in order at the end.
+      alignas(64) R acc[6][TILE] = {};
       const int xa = std::max(x0, fc.rmin.x), xb = std::min(x1, fc.rmax.x);
       const int ya = std::max(y0, fc.rmin.y), yb = std::min(y1, fc.rmax.y);
-      if (any_gradient)
+      const auto geom = fc.geom;
+      if (any_gradient && xa <= xb)
         for (int y = ya; y <= yb; ++y) {
-          const R* grow = g + (y - y0) * TILE - x0;
+          if (!row_active[y - y0]) continue;
+          const R* grow = g + (y - y0) * TILE;
           const R py = R(y) + R(0.5);
-          const auto [sa, sb] = span_in(fc, py, xa, xb);
-          for (int x = sa; x <= sb; ++x) {
-            if (grow[x] == R(0)) continue;  // an inactive pixel adds nothing
-            const V2 p(R(x) + R(0.5), py);
-            const auto hit = nearest_edge(p, fc.geom);
-            const R d = signed_distance2(hit) * ndc_scale2;
-            if (d > blur2) continue;
+          for (int l = 0; l < TILE; ++l) {
+            const V2 p(px[l], py);
+            const auto hit = nearest_edge(p, geom);
+            const R d = signed_distance2(hit) * nscale;
             R D, Dc;
             soft_probability(d, inv_sigma, D, Dc);
             // dS/dd = -D T / sigma; grow holds dE/dS * T.
-            signed_distance2_grad(p, fc.geom, hit, -grow[x] * D * inv_sigma * ndc_scale2, g0, g1,
-                                  g2);
+            const R up = !(d > radius2) ? -grow[l] * D * inv_sigma * nscale : R(0);
+            V2 g0(0), g1(0), g2(0);
+            signed_distance2_grad(hit, up, g0, g1, g2);
+            acc[0][l] += g0.x;
+            acc[1][l] += g0.y;
+            acc[2][l] += g1.x;
+            acc[3][l] += g1.y;
+            acc[4][l] += g2.x;
+            acc[5][l] += g2.y;
           }
         }
       R* out = &w.slot_grad[size_t(s) * 6];
-      out[0] = g0.x, out[1] = g0.y, out[2] = g1.x, out[3] = g1.y, out[4] = g2.x, out[5] = g2.y;
+      for (int c = 0; c < 6; ++c) {
+        R sum = 0;
+        for (int l = 0; l < TILE; ++l) sum += acc[c][l];
+        out[c] = sum;
+      }
     }
   }
   // Stage C.
@@ -437,7 +452,7 @@ SoftOutput<R> SoftRasterCpu<R>::render_brute_force(const std::vector<RasterItem>
           if (d > m.blur2) continue;
           R D, Dc;
           soft_probability(d, inv_sigma, D, Dc);
-          signed_distance2_grad(p, geom, hit, -gp * D * inv_sigma * m.ndc_scale2, vgrad[t[0]],
+          signed_distance2_grad(hit, -gp * D * inv_sigma * m.ndc_scale2, vgrad[t[0]],
                                 vgrad[t[1]], vgrad[t[2]]);
         }
       }
