@@ -1,8 +1,11 @@
 // CPU backend of the soft silhouette renderer (see raster_cpu.hpp). Stages per item:
 //   A. project vertices, set up faces (kernels: face_pixel_rect), bin faces into tiles in
-//      face order and remember, per face, its bin slots in tile row-major order;
-//   B. per (item, tile): forward product over the tile's faces, per-pixel loss, then the
-//      backward per face over the tile's pixels, written to the face's slot;
+//      face order and remember, per face, its bin slots in tile order. The CPU's tiles are
+//      bands of kBand rows across the whole width (the Vulkan backend's are TILE x TILE):
+//      a face's pixels on a row are then one run, processed kLanes pixels at a time from
+//      where the face starts on that row, instead of being cut at tile columns;
+//   B. per (item, band): forward product over the band's faces, per-pixel loss, then the
+//      backward per face over the band's pixels, written to the face's slot;
 //   C. per item: per-face sums over slots, per-vertex gather over the vertex's corners in
 //      face order, chain rule through the projection, energy as a sum over tiles in order.
 // Every output has one writer and a fixed summation order: results are deterministic.
@@ -16,7 +19,6 @@
 
 namespace hoifit::cpu {
 
-using kernels::abi::TILE;
 // Overload sets over float and double of the shared kernels.
 using kernels::d::covers;
 using kernels::d::face_pixel_rect;
@@ -27,6 +29,7 @@ using kernels::d::perspective_depth;
 using kernels::d::pixel_loss;
 using kernels::d::project_point;
 using kernels::d::projection_grad;
+using kernels::d::row_span;
 using kernels::d::signed_distance2;
 using kernels::d::signed_distance2_grad;
 using kernels::d::soft_probability;
@@ -39,13 +42,17 @@ using kernels::f::perspective_depth;
 using kernels::f::pixel_loss;
 using kernels::f::project_point;
 using kernels::f::projection_grad;
+using kernels::f::row_span;
 using kernels::f::signed_distance2;
 using kernels::f::signed_distance2_grad;
 using kernels::f::soft_probability;
 
 namespace {
 
-constexpr int kTilePixels = TILE * TILE;
+// Rows of a band, and the pixels of a row processed together (one AVX-512 register of
+// floats; gcc vectorises the loops over them).
+constexpr int kBand = 16;
+constexpr int kLanes = 16;
 
 uint32_t loss_code(LossKind loss) {
   switch (loss) {
@@ -101,7 +108,7 @@ struct SoftRasterCpu<R>::Impl {
   std::shared_ptr<const RasterScene> scene;
   std::vector<ModelAdjacency> adjacency;
   std::vector<Work<R>> work;
-  int tiles_x = 0, tiles_y = 0;
+  int bands = 0;
   R ndc_scale2 = 0, blur2 = 0, blur_pixels = 0;
 
   explicit Impl(unsigned threads) : pool(threads) {}
@@ -111,8 +118,7 @@ struct SoftRasterCpu<R>::Impl {
     ndc_scale2 = c.ndc_scale2;
     blur2 = c.blur2;
     blur_pixels = c.blur_pixels;
-    tiles_x = int((scene->width + TILE - 1) / TILE);
-    tiles_y = int((scene->height + TILE - 1) / TILE);
+    bands = int((scene->height + kBand - 1) / kBand);
   }
 
   static V4 intrinsics(const RasterItem& it) { return V4(it.K[0], it.K[1], it.K[2], it.K[3]); }
@@ -143,7 +149,7 @@ struct SoftRasterCpu<R>::Impl {
     for (size_t k = 0; k < nv; ++k)
       w.projected[k] = project_point(V3(v[3 * k], v[3 * k + 1], v[3 * k + 2]), K);
     const size_t nf = model.triangles.size();
-    const size_t tiles = size_t(tiles_x) * tiles_y;
+    const size_t tiles = size_t(bands);
     w.faces.resize(nf);
     w.face_slot_start.assign(nf + 1, 0);
     w.tile_start.assign(tiles + 1, 0);
@@ -161,11 +167,10 @@ struct SoftRasterCpu<R>::Impl {
       }
       uint32_t count = 0;
       if (fc.rmin.x <= fc.rmax.x && fc.rmin.y <= fc.rmax.y)
-        for (int ty = fc.rmin.y / TILE; ty <= fc.rmax.y / TILE; ++ty)
-          for (int tx = fc.rmin.x / TILE; tx <= fc.rmax.x / TILE; ++tx) {
-            ++w.tile_start[size_t(ty) * tiles_x + tx + 1];
-            ++count;
-          }
+        for (int b = fc.rmin.y / kBand; b <= fc.rmax.y / kBand; ++b) {
+          ++w.tile_start[size_t(b) + 1];
+          ++count;
+        }
       w.face_slot_start[f + 1] = w.face_slot_start[f] + count;
     }
     for (size_t t = 0; t < tiles; ++t) w.tile_start[t + 1] += w.tile_start[t];
@@ -177,12 +182,11 @@ struct SoftRasterCpu<R>::Impl {
       const Face<R>& fc = w.faces[f];
       uint32_t k = w.face_slot_start[f];
       if (fc.rmin.x <= fc.rmax.x && fc.rmin.y <= fc.rmax.y)
-        for (int ty = fc.rmin.y / TILE; ty <= fc.rmax.y / TILE; ++ty)
-          for (int tx = fc.rmin.x / TILE; tx <= fc.rmax.x / TILE; ++tx) {
-            const uint32_t slot = fill[size_t(ty) * tiles_x + tx]++;
-            w.bin[slot] = uint32_t(f);
-            w.face_slots[k++] = slot;
-          }
+        for (int b = fc.rmin.y / kBand; b <= fc.rmax.y / kBand; ++b) {
+          const uint32_t slot = fill[size_t(b)]++;
+          w.bin[slot] = uint32_t(f);
+          w.face_slots[k++] = slot;
+        }
     }
     w.slot_grad.resize(size_t(entries) * 6);
     w.tile_energy.assign(tiles, R(0));
@@ -190,112 +194,127 @@ struct SoftRasterCpu<R>::Impl {
     w.tile_within.assign(tiles, 0);
   }
 
-  // Stage B for one tile. The loops over a tile row's TILE pixels are written lane by lane
-  // without branches (selects instead), so that gcc turns them into SIMD over the row (16
-  // floats per AVX-512 register); a pixel beyond the blur radius of a face is masked out
-  // of the product (its distance test is the same as the scalar loop's `continue`). Pixels
-  // of a partial tile beyond the image are computed and never read.
-  void raster_tile(const RasterItem& it, Work<R>& w, int tile, const RasterOptions& o,
+  // The columns of row py (pixel centre) whose centres can be within the blur radius of
+  // the face, within [xa, xb] (kernels: row_span); lo > hi when none.
+  std::pair<int, int> span_in(const Face<R>& fc, R py, int xa, int xb) const {
+    const auto span = row_span(fc.geom, py, blur_pixels);
+    const R lo = std::ceil(std::clamp(span.x - R(0.5), R(xa), R(xb + 1)));
+    const R hi = std::floor(std::clamp(span.y - R(0.5), R(xa - 1), R(xb)));
+    return {int(lo), int(hi)};
+  }
+
+  // Stage B for one band. A face's run of pixels on a row (span_in) is processed kLanes
+  // pixels at a time; the loops over the lanes are branch-free (selects instead), so that
+  // gcc turns them into SIMD. A lane beyond the run, or a pixel beyond the blur radius, is
+  // masked out of the product (the same distance test as a scalar loop's `continue`). The
+  // band's rows have kLanes pixels of slack past the width, computed and never read.
+  void raster_band(const RasterItem& it, Work<R>& w, int band, const RasterOptions& o,
                    uint32_t loss, float* silhouette) {
-    const int tx = tile % tiles_x, ty = tile / tiles_x;
-    const int x0 = tx * TILE, y0 = ty * TILE;
-    const int x1 = std::min(x0 + TILE, int(scene->width)) - 1;
-    const int y1 = std::min(y0 + TILE, int(scene->height)) - 1;
+    const int width = int(scene->width);
+    const int y0 = band * kBand;
+    const int y1 = std::min(y0 + kBand, int(scene->height)) - 1;
+    const int stride = (width + kLanes - 1) / kLanes * kLanes + kLanes;
     const R inv_sigma = R(1) / R(o.sigma);
     const R nscale = ndc_scale2, radius2 = blur2;
-    alignas(64) R T[kTilePixels];
-    alignas(64) R g[kTilePixels];
-    alignas(64) R px[TILE];
-    for (int l = 0; l < TILE; ++l) px[l] = R(x0 + l) + R(0.5);
-    std::fill(T, T + kTilePixels, R(1));
-    std::fill(g, g + kTilePixels, R(0));
-    const uint32_t b0 = w.tile_start[tile], b1 = w.tile_start[tile + 1];
+    thread_local std::vector<R> t_buf, g_buf;
+    t_buf.assign(size_t(kBand) * stride, R(1));
+    g_buf.assign(size_t(kBand) * stride, R(0));
+    R* T = t_buf.data();
+    R* g = g_buf.data();
+    alignas(64) R lane_x[kLanes];
+    for (int l = 0; l < kLanes; ++l) lane_x[l] = R(l) + R(0.5);
+    const uint32_t b0 = w.tile_start[band], b1 = w.tile_start[band + 1];
     uint64_t pairs = 0;
     uint64_t within = 0;  // pairs within the blur radius
     for (uint32_t s = b0; s < b1; ++s) {
       const Face<R>& fc = w.faces[w.bin[s]];
-      const int xa = std::max(x0, fc.rmin.x), xb = std::min(x1, fc.rmax.x);
+      const int xa = fc.rmin.x, xb = fc.rmax.x;
       const int ya = std::max(y0, fc.rmin.y), yb = std::min(y1, fc.rmax.y);
       if (xa > xb || ya > yb) continue;
       pairs += uint64_t(xb - xa + 1) * (yb - ya + 1);
       const auto geom = fc.geom;
       for (int y = ya; y <= yb; ++y) {
-        R* row = T + (y - y0) * TILE;
         const R py = R(y) + R(0.5);
-        int count = 0;
-#pragma omp simd reduction(+ : count) aligned(row, px : 64)
-        for (int l = 0; l < TILE; ++l) {
-          const R d = signed_distance2(V2(px[l], py), geom) * nscale;
-          R D, Dc;
-          soft_probability(d, inv_sigma, D, Dc);
-          const bool in = !(d > radius2);
-          row[l] = in ? row[l] * Dc : row[l];
-          count += in ? 1 : 0;
+        const auto [sa, sb] = span_in(fc, py, xa, xb);
+        for (int x = sa; x <= sb; x += kLanes) {
+          R* row = T + (y - y0) * stride + x;
+          const R fx = R(x);
+          const int n = sb - x;  // lanes 0..n are in the run
+          int count = 0;
+          for (int l = 0; l < kLanes; ++l) {
+            const R d = signed_distance2(V2(fx + lane_x[l], py), geom) * nscale;
+            R D, Dc;
+            soft_probability(d, inv_sigma, D, Dc);
+            const bool in = l <= n && !(d > radius2);
+            row[l] = in ? row[l] * Dc : row[l];
+            count += in ? 1 : 0;
+          }
+          within += uint64_t(count);
         }
-        within += uint64_t(count);
       }
     }
     const float* mask = loss != kernels::abi::LOSS_NONE ? scene->masks[it.mask].data() : nullptr;
     const R scale = R(it.weight) / (R(scene->width) * R(scene->height));
     R energy = 0;
-    bool any_gradient = false;
-    for (int y = y0; y <= y1; ++y)
-      for (int x = x0; x <= x1; ++x) {
-        const int k = (y - y0) * TILE + (x - x0);
-        const R S = R(1) - T[k];
+    bool row_active[kBand] = {};
+    for (int y = y0; y <= y1; ++y) {
+      const R* trow = T + (y - y0) * stride;
+      R* grow = g + (y - y0) * stride;
+      for (int x = 0; x < width; ++x) {
+        const R S = R(1) - trow[x];
         if (mask) {
           R dloss;
-          energy += pixel_loss(S, R(mask[size_t(y) * scene->width + x]), loss, dloss);
-          g[k] = dloss * scale * T[k];
-          any_gradient |= g[k] != R(0);
+          energy += pixel_loss(S, R(mask[size_t(y) * width + x]), loss, dloss);
+          grow[x] = dloss * scale * trow[x];
+          row_active[y - y0] |= grow[x] != R(0);
         }
-        if (silhouette) silhouette[size_t(y) * scene->width + x] = float(S);
+        if (silhouette) silhouette[size_t(y) * width + x] = float(S);
       }
-    w.tile_energy[tile] = energy;
-    w.tile_pairs[tile] = pairs;
-    w.tile_within[tile] = within;
-    if (!o.gradients || !mask) return;
-    // Which rows have a pixel with a gradient (a row without adds nothing).
-    bool row_active[TILE];
-    for (int r = 0; r < TILE; ++r) {
-      bool a = false;
-      for (int l = 0; l < TILE; ++l) a |= g[r * TILE + l] != R(0);
-      row_active[r] = a;
     }
+    w.tile_energy[band] = energy;
+    w.tile_pairs[band] = pairs;
+    w.tile_within[band] = within;
+    if (!o.gradients || !mask) return;
     for (uint32_t s = b0; s < b1; ++s) {
       const Face<R>& fc = w.faces[w.bin[s]];
       // Per-lane partial sums of d/d(p0, p1, p2), summed over the lanes in order at the end.
-      alignas(64) R acc[6][TILE] = {};
-      const int xa = std::max(x0, fc.rmin.x), xb = std::min(x1, fc.rmax.x);
+      alignas(64) R acc[6][kLanes] = {};
+      const int xa = fc.rmin.x, xb = fc.rmax.x;
       const int ya = std::max(y0, fc.rmin.y), yb = std::min(y1, fc.rmax.y);
       const auto geom = fc.geom;
-      if (any_gradient && xa <= xb)
+      if (xa <= xb)
         for (int y = ya; y <= yb; ++y) {
-          if (!row_active[y - y0]) continue;
-          const R* grow = g + (y - y0) * TILE;
+          if (!row_active[y - y0]) continue;  // no pixel of the row has a gradient
           const R py = R(y) + R(0.5);
-          for (int l = 0; l < TILE; ++l) {
-            const V2 p(px[l], py);
-            const auto hit = nearest_edge(p, geom);
-            const R d = signed_distance2(hit) * nscale;
-            R D, Dc;
-            soft_probability(d, inv_sigma, D, Dc);
-            // dS/dd = -D T / sigma; grow holds dE/dS * T.
-            const R up = !(d > radius2) ? -grow[l] * D * inv_sigma * nscale : R(0);
-            V2 g0(0), g1(0), g2(0);
-            signed_distance2_grad(hit, up, g0, g1, g2);
-            acc[0][l] += g0.x;
-            acc[1][l] += g0.y;
-            acc[2][l] += g1.x;
-            acc[3][l] += g1.y;
-            acc[4][l] += g2.x;
-            acc[5][l] += g2.y;
+          const auto [sa, sb] = span_in(fc, py, xa, xb);
+          for (int x = sa; x <= sb; x += kLanes) {
+            const R* grow = g + (y - y0) * stride + x;
+            const R fx = R(x);
+            const int n = sb - x;
+            for (int l = 0; l < kLanes; ++l) {
+              const V2 p(fx + lane_x[l], py);
+              const auto hit = nearest_edge(p, geom);
+              const R d = signed_distance2(hit) * nscale;
+              R D, Dc;
+              soft_probability(d, inv_sigma, D, Dc);
+              // dS/dd = -D T / sigma; grow holds dE/dS * T.
+              const bool in = l <= n && !(d > radius2);
+              const R up = in ? -grow[l] * D * inv_sigma * nscale : R(0);
+              V2 g0(0), g1(0), g2(0);
+              signed_distance2_grad(hit, up, g0, g1, g2);
+              acc[0][l] += g0.x;
+              acc[1][l] += g0.y;
+              acc[2][l] += g1.x;
+              acc[3][l] += g1.y;
+              acc[4][l] += g2.x;
+              acc[5][l] += g2.y;
+            }
           }
         }
       R* out = &w.slot_grad[size_t(s) * 6];
       for (int c = 0; c < 6; ++c) {
         R sum = 0;
-        for (int l = 0; l < TILE; ++l) sum += acc[c][l];
+        for (int l = 0; l < kLanes; ++l) sum += acc[c][l];
         out[c] = sum;
       }
     }
@@ -368,12 +387,12 @@ SoftOutput<R> SoftRasterCpu<R>::render(const std::vector<RasterItem>& items, con
   if (o.gradients) out.grad.assign(vertex_floats, R(0));
   const size_t pixels = size_t(scene.width) * scene.height;
   if (o.silhouette) out.silhouette.assign(items.size() * pixels, 0.0f);
-  const size_t tiles = size_t(m.tiles_x) * m.tiles_y;
+  const size_t bands = size_t(m.bands);
   m.for_chunks(items, vertices, [&](size_t first, size_t n) {
-    m.pool.parallel_for(n * tiles, [&](size_t job) {
-      const size_t i = job / tiles;
+    m.pool.parallel_for(n * bands, [&](size_t job) {
+      const size_t i = job / bands;
       float* sil = o.silhouette ? out.silhouette.data() + (first + i) * pixels : nullptr;
-      m.raster_tile(items[first + i], m.work[i], int(job % tiles), o, loss, sil);
+      m.raster_band(items[first + i], m.work[i], int(job % bands), o, loss, sil);
     });
     m.pool.parallel_for(n, [&](size_t i) {
       const RasterItem& it = items[first + i];
@@ -476,36 +495,41 @@ HardResult SoftRasterCpu<R>::render_hard(const std::vector<RasterItem>& items, c
   m.constants(o);
   const RasterScene& scene = *m.scene;
   const size_t pixels = size_t(scene.width) * scene.height;
-  const size_t tiles = size_t(m.tiles_x) * m.tiles_y;
+  const size_t bands = size_t(m.bands);
   HardResult out = empty_hard_result(items.size(), pixels);
   m.for_chunks(items, vertices, [&](size_t first, size_t n) {
-    m.pool.parallel_for(n * tiles, [&](size_t job) {
-      const size_t i = job / tiles;
+    m.pool.parallel_for(n * bands, [&](size_t job) {
+      const size_t i = job / bands;
       const Work<R>& w = m.work[i];
       const RasterModel& model = scene.models[items[first + i].model];
-      const int tile = int(job % tiles);
-      const int x0 = (tile % m.tiles_x) * TILE, y0 = (tile / m.tiles_x) * TILE;
-      const int x1 = std::min(x0 + TILE, int(scene.width)) - 1;
-      const int y1 = std::min(y0 + TILE, int(scene.height)) - 1;
-      for (int y = y0; y <= y1; ++y)
-        for (int x = x0; x <= x1; ++x) {
-          const V2 p(R(x) + R(0.5), R(y) + R(0.5));
-          R best = std::numeric_limits<R>::infinity();
-          int32_t best_face = -1;
-          for (uint32_t s = w.tile_start[tile]; s < w.tile_start[tile + 1]; ++s) {
-            const uint32_t f = w.bin[s];
-            const Face<R>& fc = w.faces[f];
+      const int band = int(job % bands);
+      const int y0 = band * kBand;
+      const int y1 = std::min(y0 + kBand, int(scene.height)) - 1;
+      std::vector<R> best(size_t(kBand) * scene.width, std::numeric_limits<R>::infinity());
+      std::vector<int32_t> best_face(best.size(), -1);
+      // Faces in ascending order, a strictly nearer one replaces: ties go to the lower id.
+      for (uint32_t s = w.tile_start[band]; s < w.tile_start[band + 1]; ++s) {
+        const uint32_t f = w.bin[s];
+        const Face<R>& fc = w.faces[f];
+        const auto& t = model.triangles[f];
+        for (int y = std::max(y0, fc.rmin.y); y <= std::min(y1, fc.rmax.y); ++y)
+          for (int x = fc.rmin.x; x <= fc.rmax.x; ++x) {
+            const V2 p(R(x) + R(0.5), R(y) + R(0.5));
             if (!covers(p, fc.geom.v0, fc.geom.v1, fc.geom.v2)) continue;
-            const auto& t = model.triangles[f];
             const R z = perspective_depth(p, fc.geom.v0, fc.geom.v1, fc.geom.v2, w.projected[t[0]].z,
                                           w.projected[t[1]].z, w.projected[t[2]].z);
-            if (z < best) best = z, best_face = int32_t(f);
+            const size_t k = size_t(y - y0) * scene.width + x;
+            if (z < best[k]) best[k] = z, best_face[k] = int32_t(f);
           }
+      }
+      for (int y = y0; y <= y1; ++y)
+        for (int x = 0; x < int(scene.width); ++x) {
+          const size_t b = size_t(y - y0) * scene.width + x;
           const size_t k = (first + i) * pixels + size_t(y) * scene.width + x;
-          if (best_face >= 0) {
+          if (best_face[b] >= 0) {
             out.coverage[k] = 1;
-            out.face[k] = best_face;
-            out.depth[k] = float(best);
+            out.face[k] = best_face[b];
+            out.depth[k] = float(best[b]);
           }
         }
     });
