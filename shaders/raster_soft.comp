@@ -97,16 +97,16 @@ void main() {
       if (misses(r, block)) continue;  // uniform in the subgroup
       FaceGeom g = staged(j);
       bool column = px >= r.x && px <= r.z;
-      int k0 = clamp(r.y - py0, 0, int(PIX));
-      int k1 = clamp(r.w - py0 + 1, 0, int(PIX));
-      for (int k = k0; k < k1; ++k) {  // only the face's rows (uniform in the subgroup)
-        int py = py0 + k;
+      // All PIX rows, unrolled, the face's rows selected: T stays in registers (a loop over
+      // the face's rows indexes T dynamically, which lavapipe spills to memory).
+      [[unroll]] for (uint k = 0u; k < PIX; ++k) {
+        int py = py0 + int(k);
         vec2 p = vec2(float(px) + 0.5, float(py) + 0.5);
         float d = signed_distance2(p, g) * P.ndc_scale2;
         float D;
         float Dc;
         soft_probability(d, P.inv_sigma, D, Dc);
-        T[k] *= column && d <= P.blur2 ? Dc : 1.0;
+        T[k] *= column && py >= r.y && py <= r.w && d <= P.blur2 ? Dc : 1.0;
       }
     }
     barrier();
@@ -159,17 +159,15 @@ void main() {
       if (!misses(r, block)) {  // uniform in the subgroup
         FaceGeom geom = staged(j);
         bool column = px >= r.x && px <= r.z;
-        int k0 = clamp(r.y - py0, 0, int(PIX));
-        int k1 = clamp(r.w - py0 + 1, 0, int(PIX));
-        for (int k = k0; k < k1; ++k) {  // only the face's rows (uniform in the subgroup)
-          int py = py0 + k;
+        [[unroll]] for (uint k = 0u; k < PIX; ++k) {  // as in the forward
+          int py = py0 + int(k);
           vec2 p = vec2(float(px) + 0.5, float(py) + 0.5);
           EdgeHit h = nearest_edge(p, geom);
           float d = signed_distance2(h) * P.ndc_scale2;
           float D;
           float Dc;
           soft_probability(d, P.inv_sigma, D, Dc);
-          bool use = column && d <= P.blur2;
+          bool use = column && py >= r.y && py <= r.w && d <= P.blur2;
           // dS/dd = -D T / sigma; g holds dE/dS * T (zero for inactive pixels).
           signed_distance2_grad(h, use ? -g[k] * D * P.inv_sigma * P.ndc_scale2 : 0.0,
                                 a0, a1, a2);
