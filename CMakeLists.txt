@@ -167,7 +167,7 @@ if(HOIFIT_TESTS AND HOIFIT_FUZZ)
     endif()
   endif()
   if(FUZZ_OK)
-    set(FUZZ_TARGETS npy obj motion_json 3d_info jointstate urdf body_json)
+    set(FUZZ_TARGETS npy obj motion_json 3d_info jointstate urdf body_json config)
     set(FUZZ_npy_SOURCES io/npy.cpp io/fileio.cpp)
     set(FUZZ_obj_SOURCES io/obj.cpp io/fileio.cpp)
     set(FUZZ_motion_json_SOURCES io/cad.cpp core/model.cpp io/obj.cpp io/fileio.cpp)
@@ -178,12 +178,10 @@ if(HOIFIT_TESTS AND HOIFIT_FUZZ)
     set(FUZZ_urdf_SOURCES io/partnet_urdf.cpp io/fileio.cpp)
     set(FUZZ_urdf_LIBS $<TARGET_LINKER_FILE:tinyxml2::tinyxml2>)
     set(FUZZ_body_json_SOURCES io/body.cpp io/fileio.cpp)
-    # config: the optimiser's weights config (include/hoifit/config.hpp, issue 7) gets its
-    # target here once its reader is final: add `config` to FUZZ_TARGETS, write
-    # tests/fuzz/fuzz_config.cpp (parse_config on the input, check_error on a refusal, as
-    # fuzz_body_json.cpp does), seed tests/fuzz/corpus/config/ (and a dict/config.dict of
-    # its keys), and uncomment, with the sources its reader actually needs:
-    # set(FUZZ_config_SOURCES core/config.cpp io/fileio.cpp)
+    # config: the optimiser's weights config (parse_config, include/hoifit/config.hpp); the
+    # reader checks category names with is_known_category (io/video.cpp, hence its sources).
+    set(FUZZ_config_SOURCES core/config.cpp ${FUZZ_3d_info_SOURCES})
+    set(FUZZ_config_LIBS ${FUZZ_3d_info_LIBS})
 
     set(FUZZ_DIR ${CMAKE_BINARY_DIR}/fuzz)
     set(FUZZ_FLAGS -std=c++20 -g -O1 -fsanitize=fuzzer-no-link,address,undefined

@@ -7,9 +7,9 @@
 #
 # --sanitize: the same suite built with ASan and UBSan (HOIFIT_SANITIZE=ON) in its own
 # build directory (HOIFIT_SANITIZE_BUILD_DIR, default build-asan), without the fuzz tests
-# (the fuzzers are sanitized builds already and run in the normal suite). A sanitizer report
-# (memory error, undefined behaviour, a leak at exit) fails the test it happens in. Two
-# differences from the normal run:
+# (the fuzzers are sanitized builds already and run in the normal suite); CI (.ci/run) runs
+# it after the normal suite. A sanitizer report (memory error, undefined behaviour, a leak
+# at exit) fails the test it happens in. Two differences from the normal run:
 #  - core validation only (HOIFIT_VALIDATION=1): the validation layer's synchronisation
 #    checks leak (14 blocks, ~3.8 KB per instance) from a library the loader has unloaded
 #    by exit, which LeakSanitizer can neither name nor be told to ignore; sync validation

@@ -13,6 +13,7 @@
 #include <vector>
 
 #include "hoifit/body.hpp"
+#include "hoifit/config.hpp"
 #include "hoifit/error.hpp"
 #include "hoifit/fileio.hpp"
 #include "io/partnet_urdf.hpp"
@@ -30,6 +31,7 @@ const fs::path kCorpus = fs::path(HOIFIT_SOURCE_DIR) / "tests" / "fuzz" / "corpu
 using Reader = std::function<void(const fs::path&)>;
 
 void read_body(const fs::path& path) { hoifit::read_body_json(path); }
+void read_config(const fs::path& path) { hoifit::read_config(path); }
 void read_semantics(const fs::path& path) {
   hoifit::partnet::parse_semantics(hoifit::read_file(path), path.string());
 }
@@ -62,6 +64,13 @@ const std::vector<Regression>& regressions() {
       {"urdf/crash_semantics_cr_in_name.txt",
        read_semantics,
        {":line 3: link '\\x0dlink_1' is listed twice"}},
+      // The weights config: the same number overflow escaped parse_config; weight and
+      // category names holding a newline were echoed raw.
+      {"config/crash_number_overflow.json", read_config, {"not valid JSON", "number overflow"}},
+      {"config/crash_weight_newline.json", read_config, {"weights: unknown weight 'mask\\x0a'"}},
+      {"config/crash_category_newline.json",
+       read_config,
+       {"categories: unknown category 'oven\\x0d\\x0alaptop'"}},
   };
   return all;
 }

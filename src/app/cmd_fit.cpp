@@ -192,6 +192,18 @@ std::function<void(const SearchProgress&)> make_progress(Verbosity verbosity,
   };
 }
 
+// result.json is JSON, hence UTF-8, and records the video's folder name and the CAD model
+// ids (folder names too): a name that is not UTF-8 (a Latin-1 name, say) is refused before
+// the fit rather than failing to be written after it.
+void require_utf8_name(const std::string& name, const std::filesystem::path& dir) {
+  try {
+    (void)nlohmann::json(name).dump();
+  } catch (const nlohmann::json::exception&) {
+    throw bad_input(dir.string() + ": folder name " + quote_excerpt(name) +
+                    " is not valid UTF-8 (result.json records it); rename it");
+  }
+}
+
 class ModelCache {
  public:
   explicit ModelCache(std::filesystem::path root) : root_(std::move(root)) {}
@@ -200,6 +212,7 @@ class ModelCache {
     if (it != cache_.end()) return it->second;
     std::vector<std::shared_ptr<const ArticulatedModel>> models;
     for (ArticulatedModel& model : read_cad_models(root_, category)) {
+      require_utf8_name(model.id, root_ / category / model.id);
       models.push_back(std::make_shared<const ArticulatedModel>(std::move(model)));
     }
     return cache_[category] = std::move(models);
@@ -214,6 +227,7 @@ class ModelCache {
 FitResult fit_one(const std::filesystem::path& video_dir, const std::string& category_override,
                   const Common& common, ModelCache& cache, Rasterizer& rasterizer) {
   Video video = load_video(video_dir);
+  require_utf8_name(video.name, video_dir);
   for (const auto& problem : video.problems) {
     if (common.verbosity != Verbosity::Quiet) {
       std::fprintf(stderr, "warning: %s\n", problem.message.c_str());

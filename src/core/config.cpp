@@ -49,23 +49,31 @@ std::string field_names() {
   return names;
 }
 
-void set_weight(Weights& weights, std::string_view key, double value, const std::string& where) {
+// The weight named `key`; names from the file or the command line are echoed quoted
+// (quote_excerpt), so that a name holding a newline cannot break the one-line message.
+const WeightField& known_field(std::string_view key, const std::string& where) {
   const WeightField* field = find_field(key);
   if (field == nullptr) {
-    throw bad_input(where + ": unknown weight '" + std::string(key) + "' (known: " +
+    throw bad_input(where + ": unknown weight " + quote_excerpt(key) + " (known: " +
                     field_names() + ")");
   }
+  return *field;
+}
+
+void set_weight(Weights& weights, std::string_view key, double value, const std::string& where) {
+  const WeightField& field = known_field(key, where);
   if (!std::isfinite(value) || value < 0.0) {
-    throw bad_input(where + ": weight '" + std::string(key) + "' must be a finite number >= 0");
+    throw bad_input(where + ": weight " + quote_excerpt(key) + " must be a finite number >= 0");
   }
-  weights.*(field->member) = value;
+  weights.*(field.member) = value;
 }
 
 void apply_object(Weights& weights, const nlohmann::json& object, const std::string& where) {
   if (!object.is_object()) throw bad_input(where + ": must be an object of weights");
   for (const auto& [key, value] : object.items()) {
     if (!value.is_number()) {
-      throw bad_input(where + "." + key + ": must be a number");
+      known_field(key, where);
+      throw bad_input(where + ": weight " + quote_excerpt(key) + " must be a number");
     }
     set_weight(weights, key, value.get<double>(), where);
   }
@@ -97,15 +105,15 @@ FitConfig parse_config(std::string_view text, std::string_view name) {
   nlohmann::json root;
   try {
     root = nlohmann::json::parse(text);
-  } catch (const nlohmann::json::parse_error& e) {
+  } catch (const nlohmann::json::exception& e) {  // parse_error, or out_of_range for 1e999
     throw bad_input(file + ": not valid JSON (" + e.what() + ")");
   }
   if (!root.is_object()) throw bad_input(file + ": must be a JSON object");
   FitConfig config = default_config();
   for (const auto& [key, value] : root.items()) {
     if (key != "weights" && key != "categories" && key != "comment") {
-      throw bad_input(file + ": unknown key '" + key +
-                      "' (known: weights, categories, comment)");
+      throw bad_input(file + ": unknown key " + quote_excerpt(key) +
+                      " (known: weights, categories, comment)");
     }
   }
   if (root.contains("weights")) apply_object(config.weights, root["weights"], file + ": weights");
@@ -114,7 +122,7 @@ FitConfig parse_config(std::string_view text, std::string_view name) {
     if (!categories.is_object()) throw bad_input(file + ": categories must be an object");
     for (const auto& [category, object] : categories.items()) {
       if (!is_known_category(category)) {
-        throw bad_input(file + ": categories: unknown category '" + category + "'");
+        throw bad_input(file + ": categories: unknown category " + quote_excerpt(category));
       }
       Weights weights = config.weights;
       apply_object(weights, object, file + ": categories." + category);
@@ -146,14 +154,15 @@ void apply_weight_overrides(Weights& weights, std::string_view overrides) {
     if (item.empty()) continue;
     const std::size_t eq = item.find('=');
     if (eq == std::string::npos) {
-      throw bad_input("--weights: '" + item + "' is not NAME=VALUE");
+      throw bad_input("--weights: " + quote_excerpt(item) + " is not NAME=VALUE");
     }
     const std::string key = item.substr(0, eq);
     const std::string text = item.substr(eq + 1);
     char* end = nullptr;
     const double value = std::strtod(text.c_str(), &end);
     if (text.empty() || end == nullptr || *end != '\0') {
-      throw bad_input("--weights: '" + text + "' is not a number (for " + key + ")");
+      throw bad_input("--weights: " + quote_excerpt(text) + " is not a number (for " +
+                      quote_excerpt(key) + ")");
     }
     set_weight(weights, key, value, "--weights");
   }

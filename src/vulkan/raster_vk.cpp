@@ -174,14 +174,15 @@ class VulkanRasterizer final : public Rasterizer {
 
  private:
   // --- buffers -------------------------------------------------------------------------
+  // The buffer is at least 16 bytes (zero-padded); only `bytes` are read from `data`.
   Buffer upload(const void* data, uint64_t bytes) {
-    bytes = std::max<uint64_t>(bytes, 16);
-    Buffer staging = ctx_->create_buffer(bytes, Memory::Upload);
-    std::memset(staging.mapped(), 0, bytes);
-    if (data) std::memcpy(staging.mapped(), data, bytes);
-    Buffer device = ctx_->create_buffer(bytes, Memory::Device);
+    const uint64_t size = std::max<uint64_t>(bytes, 16);
+    Buffer staging = ctx_->create_buffer(size, Memory::Upload);
+    std::memset(staging.mapped(), 0, size);
+    if (data && bytes > 0) std::memcpy(staging.mapped(), data, bytes);
+    Buffer device = ctx_->create_buffer(size, Memory::Device);
     rec_->begin();
-    rec_->copy(staging, 0, device, 0, bytes);
+    rec_->copy(staging, 0, device, 0, size);
     rec_->submit_and_wait();
     return device;
   }

@@ -1,0 +1,393 @@
+// Issue 7's hardening items that the other test files do not cover, on `hoifit` run as a
+// child process the way a user runs it: SIGINT during fit and batch (exit 130, nothing
+// written), degenerate CAD refused at load naming the file, options and inputs out of range
+// refused with exit status 2 and no output, fit and batch writing nothing outside --out, and
+// paths with spaces and non-ASCII names. (Covered elsewhere: SIGKILL + --resume, shards and
+// the injected device faults in test_search.cpp; the CAD checks one by one in test_cad.cpp.)
+// Every run is tiny (one 4-frame clean video, 32 px masks, one model, part and hand) so that
+// each test takes a few seconds (more under ASan).
+#include <gtest/gtest.h>
+
+#include <fcntl.h>
+#include <signal.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <cerrno>
+#include <chrono>
+#include <filesystem>
+#include <fstream>
+#include <map>
+#include <sstream>
+#include <string>
+#include <thread>
+#include <tuple>
+#include <vector>
+
+#include "hoifit/cad.hpp"
+#include "hoifit/result.hpp"
+#include "hoifit/synth.hpp"
+#include "test_util.hpp"
+
+extern char** environ;
+
+namespace hoifit {
+namespace {
+
+namespace fs = std::filesystem;
+using TempDir = test::TaggedTempDir<"hoifit_hardening">;
+using Strings = std::vector<std::string>;
+
+std::string slurp(const fs::path& path) {
+  std::ifstream in(path, std::ios::binary);
+  std::stringstream text;
+  text << in.rdbuf();
+  return text.str();
+}
+
+// How a child runs: its working directory (empty: the test's), variables set in its
+// environment (NAME=VALUE, replacing the inherited ones), and where its stdout and stderr go.
+struct Launch {
+  fs::path cwd;
+  Strings env;
+  fs::path out, err;
+};
+
+struct Outcome {
+  int exit_code = -1;  // -1 when a signal ended it
+  std::string out, err;
+};
+
+// HOIFIT_BINARY with `args`, started by fork + execve (no shell: the arguments reach it as
+// they are, spaces and all), with every signal unblocked and default-handled.
+class Child {
+ public:
+  Child(const Strings& args, Launch how) : how_(std::move(how)) {
+    std::vector<std::string> env;
+    for (char** e = environ; *e != nullptr; ++e) {
+      const std::string entry(*e);
+      bool replaced = false;
+      for (const std::string& set : how_.env) {
+        replaced = replaced || entry.substr(0, entry.find('=') + 1) == set.substr(0, set.find('=') + 1);
+      }
+      if (!replaced) env.push_back(entry);
+    }
+    env.insert(env.end(), how_.env.begin(), how_.env.end());
+    Strings argv = {HOIFIT_BINARY};
+    argv.insert(argv.end(), args.begin(), args.end());
+    std::vector<char*> argv_c, env_c;
+    for (std::string& a : argv) argv_c.push_back(a.data());
+    for (std::string& e : env) env_c.push_back(e.data());
+    argv_c.push_back(nullptr);
+    env_c.push_back(nullptr);
+    const std::string out = how_.out.string(), err = how_.err.string(), cwd = how_.cwd.string();
+    pid_ = ::fork();
+    if (pid_ == 0) {  // only async-signal-safe calls from here on
+      sigset_t none;
+      sigemptyset(&none);
+      sigprocmask(SIG_SETMASK, &none, nullptr);
+      ::signal(SIGINT, SIG_DFL);
+      const int o = ::open(out.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+      const int e = ::open(err.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+      if (o < 0 || e < 0 || ::dup2(o, 1) < 0 || ::dup2(e, 2) < 0) ::_exit(126);
+      if (!cwd.empty() && ::chdir(cwd.c_str()) != 0) ::_exit(126);
+      ::execve(argv_c[0], argv_c.data(), env_c.data());
+      ::_exit(127);
+    }
+  }
+  Child(const Child&) = delete;
+  Child& operator=(const Child&) = delete;
+  ~Child() {
+    if (pid_ > 0) {
+      ::kill(pid_, SIGKILL);
+      ::waitpid(pid_, nullptr, 0);
+    }
+  }
+
+  bool started() const { return pid_ > 0; }
+  std::string err_so_far() const { return slurp(how_.err); }
+  bool send(int sig) const { return pid_ > 0 && ::kill(pid_, sig) == 0; }
+
+  // Waits for the end (killing it after `limit`) and collects its output.
+  Outcome wait(std::chrono::seconds limit = std::chrono::seconds(300)) {
+    Outcome r;
+    int status = 0;
+    const auto deadline = std::chrono::steady_clock::now() + limit;
+    while (pid_ > 0) {
+      const pid_t done = ::waitpid(pid_, &status, WNOHANG);
+      if (done == pid_) {
+        pid_ = -1;
+        if (WIFEXITED(status)) r.exit_code = WEXITSTATUS(status);
+      } else if (done < 0 && errno != EINTR) {
+        pid_ = -1;
+      } else if (std::chrono::steady_clock::now() > deadline) {
+        ADD_FAILURE() << "hoifit still running after " << limit.count() << " s: killed";
+        ::kill(pid_, SIGKILL);
+      } else {
+        std::this_thread::sleep_for(std::chrono::milliseconds(20));
+      }
+    }
+    r.out = slurp(how_.out);
+    r.err = slurp(how_.err);
+    return r;
+  }
+
+ private:
+  Launch how_;
+  pid_t pid_ = -1;
+};
+
+// Every entry under `dir` (files and folders, relative, sorted); none when it is absent.
+Strings entries_under(const fs::path& dir) {
+  Strings out;
+  if (!fs::exists(dir)) return out;
+  for (const auto& e : fs::recursive_directory_iterator(dir)) {
+    out.push_back(fs::relative(e.path(), dir).string());
+  }
+  std::sort(out.begin(), out.end());
+  return out;
+}
+
+// One tiny clean synthetic video of a category with its CAD models under `root`
+// (root/videos/<category>/<video>/, root/cad/), and the arguments of a quick fit of it.
+struct TinyData {
+  fs::path root, videos, cad, video;
+  std::string model;
+
+  explicit TinyData(const fs::path& where, const std::string& category = "microwave") : root(where) {
+    SynthOptions options;
+    options.preset = SynthPreset::Clean;
+    options.categories = {category};
+    options.videos = 1;
+    options.frames = 4;
+    options.seed = 9;
+    write_synth_dataset(root, options);
+    videos = root / "videos";
+    cad = root / "cad";
+    video = fs::directory_iterator(videos / category)->path();
+    model = list_cad_models(cad, category).at(0);
+  }
+  // --cad and the quick settings; `iters` Adam iterations.
+  Strings quick(const std::string& iters = "3") const {
+    return {"--cad", cad.string(), "--backend", "cpu", "--iters", iters, "--mask-size", "32",
+            "--model", model, "--part", "0", "--hand", "left"};
+  }
+};
+
+Strings concat(Strings a, const Strings& b) {
+  a.insert(a.end(), b.begin(), b.end());
+  return a;
+}
+
+// Runs hoifit to its end with stdout and stderr in `logs`.
+Outcome run(const Strings& args, const fs::path& logs, Launch how = {}) {
+  how.out = logs / "stdout.txt";
+  how.err = logs / "stderr.txt";
+  Child child(args, how);
+  EXPECT_TRUE(child.started());
+  return child.wait();
+}
+
+// SIGINT once the search is iterating: "stop after the current iteration, write nothing
+// partial, exit 130". Without --quiet the progress lines (every tenth of the iterations)
+// show that it iterates: the signal comes after the first, at iteration 30 of 300, which
+// leaves the other 270 (about 2 s in a Release build, far more under ASan) for it to arrive.
+void expect_sigint_stops(const Strings& args, const fs::path& out, const fs::path& logs) {
+  Launch how;
+  how.out = logs / "stdout.txt";
+  how.err = logs / "stderr.txt";
+  Child child(args, how);
+  ASSERT_TRUE(child.started());
+  bool iterating = false;
+  for (int i = 0; i < 6000 && !iterating; ++i) {  // up to 2 minutes (ASan is slow)
+    const std::string err = child.err_so_far();
+    iterating = err.find("iteration ") != std::string::npos;
+    ASSERT_EQ(err.find("iteration 300/300"), std::string::npos) << "finished before SIGINT";
+    if (!iterating) std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  }
+  ASSERT_TRUE(iterating) << child.err_so_far();
+  ASSERT_TRUE(child.send(SIGINT));
+  const Outcome r = child.wait();
+  EXPECT_EQ(r.exit_code, 130) << r.err;
+  EXPECT_NE(r.err.find("interrupted; nothing partial was written"), std::string::npos) << r.err;
+  EXPECT_EQ(r.err.find("iteration 300/300"), std::string::npos) << r.err;
+  EXPECT_EQ(entries_under(out), Strings{}) << "in " << out;
+}
+
+TEST(HardeningSigint, FitStopsWithStatus130AndWritesNothing) {
+  TempDir dir;
+  const TinyData data(dir.path() / "data");
+  const fs::path out = dir.path() / "out";
+  expect_sigint_stops(concat({"fit", data.video.string(), "--out", out.string()}, data.quick("300")),
+                      out, dir.path());
+}
+
+TEST(HardeningSigint, BatchStopsWithStatus130AndWritesNothing) {
+  TempDir dir;
+  const TinyData data(dir.path() / "data");
+  const fs::path out = dir.path() / "out";
+  expect_sigint_stops(
+      concat({"batch", data.videos.string(), "--out", out.string()}, data.quick("300")), out,
+      dir.path());
+}
+
+// A refused run: exit status 2, one line on stderr holding every part, nothing in `out`.
+void expect_refused(const Outcome& r, const Strings& parts, const fs::path& out) {
+  EXPECT_EQ(r.exit_code, 2) << r.err;
+  EXPECT_TRUE(test::message_has(r.err.substr(0, r.err.size() - (r.err.ends_with('\n') ? 1 : 0)), parts));
+  EXPECT_EQ(entries_under(out), Strings{}) << "in " << out;
+}
+
+TEST(HardeningCad, DegenerateModelsAreRefusedAtLoadNamingTheFile) {
+  TempDir dir;
+  const TinyData data(dir.path() / "data");
+  const std::string category = "microwave";
+  struct Case {
+    const char* what;
+    const char* mesh;    // the part mesh changed, under final/
+    const char* text;    // its new content, or appended to it
+    bool append;
+    const char* problem;
+  };
+  const Case cases[] = {
+      {"zero-area face", "1_rescaled_sapien.obj", "v 0 0 0\nv 1 0 0\nv 2 0 0\nf -3 -2 -1\n", true,
+       "has zero area"},
+      {"part without vertices", "0_rescaled_sapien.obj", "# no vertices\n", false, "no vertices"},
+  };
+  for (const Case& c : cases) {
+    SCOPED_TRACE(c.what);
+    const fs::path cad = dir.path() / (std::string("cad ") + c.mesh);
+    fs::copy(data.cad, cad, fs::copy_options::recursive);
+    const fs::path mesh = cad / category / data.model / "final" / c.mesh;
+    ASSERT_TRUE(fs::is_regular_file(mesh));
+    std::ofstream(mesh, c.append ? std::ios::app : std::ios::trunc) << c.text;
+    const fs::path out = dir.path() / "out";
+    Strings args = data.quick();
+    args[1] = cad.string();
+    const Outcome r = run(concat({"fit", data.video.string(), "--out", out.string()}, args), dir.path());
+    expect_refused(r, {mesh.string() + ": ", c.problem}, out);
+  }
+}
+
+TEST(HardeningOptions, OutOfRangeOptionsAndInputsAreRefusedWithStatus2) {
+  TempDir dir;
+  const TinyData data(dir.path() / "data");
+  const fs::path out = dir.path() / "out";
+  const fs::path mesh = dir.path() / "tri.obj";
+  test::write_text(mesh, "v 0 0 100\nv 10 0 100\nv 0 10 100\nf 1 2 3\n");
+  const Strings fit = concat({"fit", data.video.string(), "--out", out.string()}, data.quick());
+  const Strings batch = concat({"batch", data.videos.string(), "--out", out.string()}, data.quick());
+  const Strings silhouette = {"silhouette", "--mesh", mesh.string(), "--fx", "60", "--fy", "60",
+                              "--cx", "32", "--cy", "24", "--width", "64", "--height", "48",
+                              "--out", out.string()};
+  // Later occurrences of an option replace earlier ones (the parser keeps the last). Not
+  // repeated here: fit --weights mask=-1 and silhouette --sigma -1 (test_search.cpp,
+  // test_cli.cpp). Each run costs a process start (~0.5 s), so the list is short.
+  const std::vector<std::tuple<Strings, Strings, Strings>> cases = {
+      {fit, {"--iters", "0"}, {"option --iters: 0 out of range"}},
+      {fit, {"--lr", "-0.1"}, {"option --lr: -0.1 out of range"}},
+      {fit, {"--mask-size", "100000"}, {"option --mask-size: 100000 out of range"}},
+      {fit, {"--weights", "mask=nan"}, {"--weights: weight 'mask' must be a finite number >= 0"}},
+      {batch, {"--iters", "0"}, {"option --iters: 0 out of range"}},
+      {batch, {"--shard", "3/2"}, {"--shard must be I/N with 0 <= I < N, not '3/2'"}},
+      {batch, {"--shard", "-1/2"}, {"--shard must be I/N", "'-1/2'"}},
+      {silhouette, {"--sigma", "0"}, {"option --sigma: 0 out of range"}},
+      {silhouette, {"--width", "100000", "--height", "100000"}, {"option --width: 100000 out of range"}},
+      {{"demo", "--out", out.string(), "--backend", "cpu"}, {"--iters", "0"},
+       {"option --iters: 0 out of range"}},
+  };
+  for (const auto& [command, bad, parts] : cases) {
+    SCOPED_TRACE(command[0] + " " + bad[0] + " " + bad[1]);
+    expect_refused(run(concat(command, bad), dir.path()), parts, out);
+  }
+  // A mask file whose header says 100000 x 100000 (10 GB) with no data: refused at once.
+  const fs::path big = dir.path() / "big" / "microwave" / data.video.filename();
+  fs::create_directories(big.parent_path());
+  fs::copy(data.video, big, fs::copy_options::recursive);
+  std::string header = "{'descr': '|u1', 'fortran_order': False, 'shape': (100000, 100000), }";
+  header.resize(117, ' ');
+  header += '\n';
+  const fs::path mask = big / "gt_mask" / "0000_object_mask.npy";
+  std::ofstream(mask, std::ios::binary | std::ios::trunc)
+      << std::string("\x93NUMPY\x01\x00", 8) << char(header.size() & 0xff) << char(header.size() >> 8)
+      << header;
+  expect_refused(run(concat({"fit", big.string(), "--out", out.string()}, data.quick()), dir.path()),
+                 {mask.string() + ": ", "expected 10000000000 bytes"}, out);
+}
+
+// What a file tree holds: every entry with its size and modification time (folders: 0).
+using Snapshot = std::map<std::string, std::pair<std::uintmax_t, fs::file_time_type>>;
+Snapshot snapshot(const fs::path& dir) {
+  Snapshot s;
+  for (const auto& e : fs::recursive_directory_iterator(dir)) {
+    s[fs::relative(e.path(), dir).string()] = {e.is_regular_file() ? e.file_size() : 0,
+                                                e.last_write_time()};
+  }
+  return s;
+}
+
+TEST(HardeningOutput, FitAndBatchWriteNothingOutsideOut) {
+  TempDir dir;
+  const TinyData data(dir.path() / "data");
+  // The working directory, HOME and TMPDIR are empty folders of their own; the inputs are
+  // compared before and after. (The CPU backend: a Vulkan driver may keep a shader cache
+  // under HOME, which is the driver's doing, not hoifit's.)
+  Launch how;
+  how.cwd = dir.path() / "cwd";
+  for (const char* d : {"cwd", "home", "tmp", "logs"}) fs::create_directories(dir.path() / d);
+  how.env = {"HOME=" + (dir.path() / "home").string(), "TMPDIR=" + (dir.path() / "tmp").string()};
+  const Snapshot before = snapshot(data.root);
+  const std::string video = data.video.filename().string();
+  const fs::path fit_out = dir.path() / "out" / "fit", batch_out = dir.path() / "out" / "batch";
+  Outcome r = run(concat({"fit", data.video.string(), "--out", fit_out.string()}, data.quick()),
+                  dir.path() / "logs", how);
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  r = run(concat({"batch", data.videos.string(), "--out", batch_out.string()}, data.quick()),
+          dir.path() / "logs", how);
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  // A relative --out is under the working directory, and only there.
+  r = run(concat({"fit", data.video.string(), "--out", "rel"}, data.quick()), dir.path() / "logs", how);
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const Strings one_result = {video, video + "/result.json"};
+  EXPECT_EQ(entries_under(fit_out), one_result);
+  EXPECT_EQ(entries_under(batch_out), one_result);
+  EXPECT_EQ(entries_under(how.cwd), (Strings{"rel", "rel/" + video, "rel/" + video + "/result.json"}));
+  EXPECT_EQ(entries_under(dir.path() / "home"), Strings{});
+  EXPECT_EQ(entries_under(dir.path() / "tmp"), Strings{});
+  EXPECT_EQ(entries_under(dir.path() / "out"), (Strings{"batch", "batch/" + video, "batch/" + video + "/result.json",
+                                                        "fit", "fit/" + video, "fit/" + video + "/result.json"}));
+  EXPECT_TRUE(snapshot(data.root) == before) << "the inputs under " << data.root << " changed";
+}
+
+TEST(HardeningPaths, SpacesAndNonAsciiNamesWork) {
+  TempDir dir;
+  // Data root, video folder (its category from the parent folder), CAD root and output all
+  // with spaces and non-ASCII (UTF-8) characters.
+  const TinyData data(dir.path() / "dätä ü");
+  const fs::path video = data.video.parent_path() / "vidéo 1 ü";
+  fs::rename(data.video, video);
+  const fs::path cad = dir.path() / "cad dir é";
+  fs::rename(data.cad, cad);
+  Strings quick = data.quick();
+  quick[1] = cad.string();
+  const fs::path out = dir.path() / "out ü é";
+  Outcome r = run(concat({"fit", video.string(), "--out", (out / "fit").string()}, quick), dir.path());
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const FitResult fitted = read_result(out / "fit" / "vidéo 1 ü" / "result.json");
+  EXPECT_EQ(fitted.video, "vidéo 1 ü");
+  EXPECT_EQ(fitted.category, "microwave");
+  r = run(concat({"batch", data.videos.string(), "--out", (out / "batch").string()}, quick), dir.path());
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_EQ(read_result(out / "batch" / "vidéo 1 ü" / "result.json").video, "vidéo 1 ü");
+  // A folder name that is not UTF-8 (Latin-1 "ü") cannot be recorded in result.json (JSON
+  // is UTF-8): refused before the fit, naming the folder, instead of failing after it.
+  const fs::path latin1 = video.parent_path() / "b004-\xfc";
+  fs::rename(video, latin1);
+  const fs::path refused = dir.path() / "refused";
+  r = run(concat({"fit", latin1.string(), "--out", refused.string()}, quick), dir.path());
+  expect_refused(r, {latin1.string() + ": folder name 'b004-\\xfc' is not valid UTF-8"}, refused);
+}
+
+}  // namespace
+}  // namespace hoifit
