@@ -177,13 +177,14 @@ TEST(SynthCad, JointsHaveRealisticLimits) {
             EXPECT_GE(joint.upper, 120 * kPi / 180);
           }
         } else {
-          // Drawers slide toward the front by 30-50 % of their depth.
+          // Drawers slide toward the front by 60-90 % of their depth (full-extension
+          // runners: 85 % of the bin, which the front panel and handle make deeper).
           EXPECT_TRUE(category == "storage_prismatic" || category == "refrigerator");
           EXPECT_EQ(joint.axis, (std::array<double, 3>{0, 0, 1}));
           const Aabb box = bounding_box(model, model.parts[k]);
           const double depth = box.max[2] - box.min[2];
-          EXPECT_GE(joint.upper, 0.3 * depth);
-          EXPECT_LE(joint.upper, 0.5 * depth);
+          EXPECT_GE(joint.upper, 0.6 * depth);
+          EXPECT_LE(joint.upper, 0.9 * depth);
         }
       }
     }

@@ -17,6 +17,7 @@ using hoifit::Hand;
 using hoifit::Mannequin;
 using hoifit::PersonFrame;
 using hoifit::PersonPose;
+using hoifit::PersonSkeleton;
 namespace spin = hoifit::spin;
 
 namespace {
@@ -294,6 +295,49 @@ TEST(SynthPerson, FacingNormalIsTheHeadingWhenStandingUpright) {
       const PersonFrame f = mannequin().pose(reaching_pose(target, 90.0, yaw, hand, 175.0));
       EXPECT_LT(angle_deg(facing_normal(f), forward), 1.0) << "yaw " << yaw;
     }
+  }
+}
+
+TEST(SynthPerson, LowTargetsBendTheKneesWithTheTrunkWithin25Degrees) {
+  // A handle 20-60 cm above the floor, 25-40 cm ahead of the feet: the palm lands on it, the
+  // pelvis goes down, and the facing normal stays within 25 degrees of the heading.
+  const double floor_y = 80.0;
+  for (double yaw : {-1.0, 0.4}) {
+    for (Hand hand : {Hand::Left, Hand::Right}) {
+      for (double target_height : {20.0, 35.0, 60.0}) {
+        for (double ahead : {25.0, 40.0}) {
+          const V forward = {std::sin(yaw), 0.0, std::cos(yaw)};
+          const V right = {std::cos(yaw), 0.0, -std::sin(yaw)};
+          const double side = hand == Hand::Right ? 1.0 : -1.0;
+          PersonPose p;
+          p.yaw = yaw;
+          p.hand = hand;
+          p.floor_position_cm = {0.0, floor_y, 200.0};
+          p.palm_target_cm = V{ahead * forward[0] + side * 20.0 * right[0], floor_y - target_height,
+                               200.0 + ahead * forward[2] + side * 20.0 * right[2]};
+          const PersonFrame f = mannequin().pose(p);
+          const std::string where = "yaw " + std::to_string(yaw) + " height " +
+                                    std::to_string(target_height) + " ahead " +
+                                    std::to_string(ahead);
+          EXPECT_LT(norm(sub(*p.palm_target_cm, f.vertices[mannequin().palm_vertex(hand)])), 1.0)
+              << where;
+          EXPECT_LT(angle_deg(facing_normal(f), forward), 25.01) << where;
+          EXPECT_GT(f.joints[spin::kPelvis][1], floor_y - 0.53 * 175.0 + 5.0) << where;  // crouched
+        }
+      }
+    }
+  }
+}
+
+TEST(SynthPerson, SkeletonIsThePosesJointsAndPalms) {
+  PersonPose p = reaching_pose({10.0, 40.0, 260.0}, 90.0, 0.7, Hand::Left, 168.0);
+  for (int k = 0; k < 2; ++k) {
+    const PersonFrame f = mannequin().pose(p);
+    const PersonSkeleton s = mannequin().pose_skeleton(p);
+    EXPECT_EQ(s.joints, f.joints);
+    EXPECT_EQ(s.palms[0], f.vertices[mannequin().palm_vertex(Hand::Left)]);
+    EXPECT_EQ(s.palms[1], f.vertices[mannequin().palm_vertex(Hand::Right)]);
+    p.palm_target_cm.reset();
   }
 }
 

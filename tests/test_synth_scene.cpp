@@ -6,6 +6,7 @@
 #include <sys/wait.h>
 
 #include <algorithm>
+#include <array>
 #include <cstdlib>
 #include <cmath>
 #include <filesystem>
@@ -18,6 +19,7 @@
 #include "hoifit/cad.hpp"
 #include "hoifit/error.hpp"
 #include "hoifit/fileio.hpp"
+#include "hoifit/human.hpp"
 #include "hoifit/model.hpp"
 #include "hoifit/pose.hpp"
 #include "hoifit/raster.hpp"
@@ -192,56 +194,178 @@ TEST_F(SynthSceneFiles, PersonFacesTheObject) {
   }
 }
 
-TEST_F(SynthSceneFiles, PalmHoldsTheContactVertexAndFacesTheObject) {
-  // In memory, for every category: the posed palm vertex against the posed contact vertex,
-  // and the facing normal (REFERENCE.md §2, from the reference-unit joints) against the
-  // object's R * n_front, on every interaction frame. A person reaching for a low handle
-  // leans forward (up to 35 degrees, synth_person.hpp), which tilts the torso's normal
-  // down by as much, so the bound is on the heading: both directions projected onto the
-  // floor plane (perpendicular to the object's up, R * (0, -1, 0)); the 3D angle is printed.
+// Every model and movable part of every category, with three seeds, in memory: the part
+// opens by 40-100 degrees or 20-40 cm within its limit; the object (every vertex) is inside
+// the 1280x720 frame with a margin on every frame; the feet stay planted (the SPIN foot
+// joints move less than 1 cm from frame to frame); with the clean preset the palm is on the
+// contact vertex (< 1 cm) on every interaction frame and the facing normal (hoifit's
+// body_facing_normal of the reference-unit joints, which joints3d holds) is within 30
+// degrees of the object's R * n_front on every frame; with the d3d preset the palm is
+// 3-8 cm off it.
+constexpr std::array<uint32_t, 10> kFootJoints = {
+    spin::kOpRightAnkle,  spin::kOpLeftAnkle,    spin::kOpLeftBigToe,
+    spin::kOpLeftSmallToe, spin::kOpLeftHeel,    spin::kOpRightBigToe,
+    spin::kOpRightSmallToe, spin::kOpRightHeel,  spin::kRightAnkle,
+    spin::kLeftAnkle};
+constexpr double kFrameMargin = 16.0;  // pixels
+
+double distance(const std::array<float, 3>& a, const std::array<float, 3>& b) {
+  const Vec3d d = sub(a, b);
+  return std::sqrt(dot(d, d));
+}
+
+void check_every_part(SynthPreset preset) {
   const Mannequin mannequin;
+  const bool clean = preset == SynthPreset::Clean;
   for (const std::string& category : synth_categories()) {
     const auto models = make_category_models(category);
-    SynthOptions options = small_options(SynthPreset::Clean, 11);
-    options.frames = 12;
-    for (uint32_t v = 0; v < 3; ++v) {
-      const SynthScene scene = make_synth_scene(models, category, v, options);
-      const ArticulatedModel& model = models[scene.model_index];
-      const Mat3d r = rotation_from_6d(scene.pose.r6);
-      const Vec3d into_front{r[0][2], r[1][2], r[2][2]};
-      const Vec3d up{-r[0][1], -r[1][1], -r[2][1]};
-      auto level = [&up](const Vec3d& w) {
-        const double k = dot(w, up);
-        return Vec3d{w[0] - k * up[0], w[1] - k * up[1], w[2] - k * up[2]};
-      };
-      double worst = 0, worst_facing = 0, worst_heading = 0;
-      std::size_t held = 0;
-      for (std::size_t t = 0; t < scene.motion.size(); ++t) {
-        if (!scene.interacting[t]) continue;
-        ++held;
-        const PersonFrame person = mannequin.pose(synth_person_pose(model, scene, t));
-        const auto j = to_reference_units(person, scene.height_cm).joints;
-        Vec3d n = cross(sub(j[33], j[28]), sub(j[34], j[27]));
-        if (dot(n, sub(j[31], j[33])) < 0) n = {-n[0], -n[1], -n[2]};
-        worst_facing = std::max(worst_facing, angle_deg(n, into_front));
-        worst_heading = std::max(worst_heading, angle_deg(level(n), level(into_front)));
-        const auto& palm = person.vertices[mannequin.palm_vertex(scene.hand)];
-        const Vec3d c = pose_vertex(model, synth_object_pose(model, scene, t), scene.contact_vertex);
-        const Vec3d d{palm[0] - c[0], palm[1] - c[1], palm[2] - c[2]};
-        worst = std::max(worst, std::sqrt(dot(d, d)));
+    double lo = 1e9, hi = 0, worst_palm = 0, worst_facing = 0, worst_foot = 0, margin = 1e9;
+    double off_lo = 1e9, off_hi = 0;  // d3d: the palm's distance from the contact
+    std::size_t scenes = 0;
+    for (uint32_t m = 0; m < models.size(); ++m) {
+      const ArticulatedModel& model = models[m];
+      for (uint32_t k = 0; k < model.movable_count(); ++k) {
+        for (const uint64_t seed : {1, 2, 3}) {
+          SynthOptions options;
+          options.preset = preset;
+          options.seed = seed;
+          options.model_index = m;
+          options.part = k;
+          const SynthScene scene = make_synth_scene(models, category, uint32_t(seed - 1), options);
+          const std::string name = model.id + " part " + std::to_string(k) + " seed " +
+                                   std::to_string(seed) + " " + scene.video_name;
+          ASSERT_EQ(scene.model_index, m);
+          ASSERT_EQ(scene.part, k);
+          ++scenes;
+          // The opening (the largest motion) and the limit, in degrees or cm.
+          const Joint& joint = model.joints[k];
+          const bool revolute = joint.type == JointType::Revolute;
+          const double opening = *std::max_element(scene.motion.begin(), scene.motion.end()) *
+                                 (revolute ? 180.0 / kPi : 1.0);
+          const Vec3d axis{joint.axis[0] * scene.pose.s[0], joint.axis[1] * scene.pose.s[1],
+                           joint.axis[2] * scene.pose.s[2]};
+          const double limit =
+              revolute ? joint.upper * 180.0 / kPi : joint.upper * std::sqrt(dot(axis, axis));
+          EXPECT_GE(opening, revolute ? 40.0 : 20.0) << name;
+          EXPECT_LE(opening, revolute ? 100.0 : 40.0) << name;
+          EXPECT_LE(opening, limit) << name;
+          EXPECT_GE(*std::min_element(scene.motion.begin(), scene.motion.end()), 0.0) << name;
+          lo = std::min(lo, opening);
+          hi = std::max(hi, opening);
+
+          const Mat3d r = rotation_from_6d(scene.pose.r6);
+          const Vec3d into_front{r[0][2], r[1][2], r[2][2]};  // R * (0, 0, 1)
+          double palm_error = 0, facing = 0, foot = 0, in_frame = 1e9;
+          PersonFrame previous;
+          for (std::size_t t = 0; t < scene.motion.size(); ++t) {
+            const ObjectPose pose = synth_object_pose(model, scene, t);
+            const std::vector<float> v = pose_vertices(model, pose);
+            for (std::size_t i = 0; i < v.size(); i += 3) {
+              const double u = scene.focal * v[i] / v[i + 2] + 640.0;
+              const double w = scene.focal * v[i + 1] / v[i + 2] + 360.0;
+              in_frame = std::min({in_frame, u, 1280.0 - u, w, 720.0 - w});
+            }
+            const PersonFrame person = mannequin.pose(synth_person_pose(model, scene, t));
+            EXPECT_EQ(scene.stance_cm[t], scene.stance_cm[0]) << name << " frame " << t;
+            if (t > 0)
+              for (const uint32_t j : kFootJoints)
+                foot = std::max(foot, distance(person.joints[j], previous.joints[j]));
+            previous = person;
+            if (scene.interacting[t]) {
+              const Vec3d c = pose_vertex(model, pose, scene.contact_vertex);
+              const auto& p = person.vertices[mannequin.palm_vertex(scene.hand)];
+              const double off = std::hypot(p[0] - c[0], p[1] - c[1], p[2] - c[2]);
+              if (clean) {
+                palm_error = std::max(palm_error, off);
+              } else {
+                off_lo = std::min(off_lo, off);
+                off_hi = std::max(off_hi, off);
+                EXPECT_GE(off, 2.5) << name << " frame " << t;
+                EXPECT_LE(off, 8.5) << name << " frame " << t;
+              }
+            }
+            if (clean) {
+              const auto n = body_facing_normal(to_reference_units(person, scene.height_cm).joints,
+                                                BodyJoints{});
+              ASSERT_TRUE(n) << name << " frame " << t;
+              facing = std::max(facing, angle_deg(*n, into_front));
+            }
+          }
+          if (clean) {
+            EXPECT_LT(palm_error, 1.0) << name;
+            EXPECT_LT(facing, 30.0) << name;
+          }
+          EXPECT_LT(foot, 1.0) << name;
+          EXPECT_GE(in_frame, kFrameMargin) << name;
+          worst_palm = std::max(worst_palm, palm_error);
+          worst_facing = std::max(worst_facing, facing);
+          worst_foot = std::max(worst_foot, foot);
+          margin = std::min(margin, in_frame);
+        }
       }
-      EXPECT_GT(held, 0u);
-      EXPECT_LT(worst, 1.0) << scene.video_name;
-      EXPECT_LT(worst_heading, 30.0) << scene.video_name;
-      const double opened = scene.motion.empty() ? 0 : *std::max_element(scene.motion.begin(), scene.motion.end());
+    }
+    if (clean) {
       std::printf(
-          "[ info ] %s %s: palm %.3f cm, heading %.1f deg, facing 3D %.1f deg over %zu frames "
-          "(open %.1f %s)\n",
-          category.c_str(), scene.video_name.c_str(), worst, worst_heading, worst_facing, held,
-                  model.joints[scene.part].type == JointType::Revolute ? opened * 180 / kPi : opened,
-                  model.joints[scene.part].type == JointType::Revolute ? "deg" : "cm");
+          "[ info ] clean %s: %zu scenes, opening %.1f-%.1f, palm %.3f cm, facing %.1f deg, "
+          "foot step %.4f cm, frame margin %.0f px\n",
+          category.c_str(), scenes, lo, hi, worst_palm, worst_facing, worst_foot, margin);
+    } else {
+      std::printf(
+          "[ info ] d3d %s: %zu scenes, opening %.1f-%.1f, palm %.1f-%.1f cm off, foot step "
+          "%.4f cm, frame margin %.0f px\n",
+          category.c_str(), scenes, lo, hi, off_lo, off_hi, worst_foot, margin);
     }
   }
+}
+
+TEST(SynthSceneMotion, CleanEveryPartInRangeHeldFacedPlantedAndInFrame) {
+  check_every_part(SynthPreset::Clean);
+}
+
+TEST(SynthSceneMotion, D3dEveryPartInRangePlantedAndInFrame) {
+  check_every_part(SynthPreset::D3d);
+}
+
+TEST(SynthSceneMotion, ForcedModelOrPartOutOfRangeIsAnError) {
+  SynthOptions options;
+  options.model_index = 99;
+  EXPECT_THROW(make_synth_scene(make_category_models("oven"), "oven", 0, options), Error);
+  options.model_index = 0;
+  options.part = 7;
+  EXPECT_THROW(make_synth_scene(make_category_models("oven"), "oven", 0, options), Error);
+}
+
+// The test, from the files: the facing normal that hoifit computes from joints3d
+// (REFERENCE.md §2) points toward the object, within 30 degrees of R * n_front (the
+// direction from the object's front into it), on every frame of a clean video of every
+// category.
+TEST(SynthSceneCleanFiles, FacingFromJoints3dPointsTowardTheObject) {
+  const fs::path dir = make_temp_dir();
+  SynthOptions options;
+  options.preset = SynthPreset::Clean;
+  options.frames = 6;
+  options.seed = 4;
+  write_synth_dataset(dir, options);
+  for (const std::string& category : synth_categories()) {
+    for (const auto& entry : fs::directory_iterator(dir / "videos" / category)) {
+      const Video video = load_video(entry.path());
+      ASSERT_TRUE(video.usable()) << entry.path();
+      const ObjectAnnotation& a = *video.annotation;
+      const Mat3d r = euler_rotation(a.pitch, a.yaw, a.roll);
+      const Vec3d into_front{r[0][2], r[1][2], r[2][2]};
+      double worst = 0;
+      for (std::size_t t = 0; t < video.frame_count(); ++t) {
+        ASSERT_TRUE(video.humans[t]);
+        const auto n = body_facing_normal(video.humans[t]->joints, video.body.joints);
+        ASSERT_TRUE(n);
+        worst = std::max(worst, angle_deg(*n, into_front));
+      }
+      EXPECT_LT(worst, 30.0) << entry.path();
+      std::printf("[ info ] %s: worst facing angle %.2f deg\n", category.c_str(), worst);
+    }
+  }
+  std::error_code ec;
+  fs::remove_all(dir, ec);
 }
 
 TEST_F(SynthSceneFiles, SameSeedSameBytes) {

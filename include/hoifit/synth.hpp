@@ -2,19 +2,35 @@
 //
 // A scene is one procedural CAD model (synth_cad.hpp), one movable part, one hand and one
 // contact vertex, seen by a 1280x720 pinhole camera (focal 1000-1500 px, principal point at
-// the centre). The object stands 150-300 cm away, turned within +-60 degrees of facing the
-// camera, with a small pitch and roll, scaled to the real size of its category. Its part
-// moves: still, opening (revolute 40-100 degrees, prismatic 20-40 cm, within the limits),
-// sometimes partly closing, still. A Mannequin (synth_person.hpp) stands in front of the
-// object's front face, faces it, and keeps its palm on the posed contact vertex while the
-// part moves (the interaction frames); before and after, its arms hang relaxed. Its feet
-// are placed per frame (Mannequin::stance_for_reach for that frame's contact position), so
-// it steps along with a swinging door. A motion the person cannot follow (a bottom-hinged
-// door whose handle sinks towards the floor, a low drawer) is shrunk by 10 % steps until
-// the palm reaches the contact on every interaction frame, which may take it below the
-// ranges above. The object's pitch is 0.05-0.25 rad (seen from slightly above), roll
-// within +-0.05 rad; the person's floor is perpendicular to the object's up and lies at
-// its bottom (laptops and microwaves stand on a 75 / 90 cm table above it).
+// the centre). The object stands 150-300 cm away (its centre's depth), turned within +-60
+// degrees of facing the camera, pitch 0.05-0.25 rad (seen from slightly above), roll within
+// +-0.05 rad, scaled to the real size of its category (0.9-1.1 times it; fridges at most
+// 175 cm tall). Its part moves: still, opening (revolute 40-100 degrees, prismatic 20-40
+// cm, within the limits), sometimes partly closing, still.
+//
+// A Mannequin (synth_person.hpp) stands in front of the object's front face, faces it, and
+// keeps its palm on the posed contact vertex (plus the d3d offset) while the part moves
+// (the interaction frames); before and after, its arms hang relaxed. Its feet stay planted
+// on one spot for the whole video: the spot is searched on a grid in front of and beside
+// the closed part's handle so that, crouching and leaning as the mannequin does, the palm
+// follows the contact over the whole opening, the body (balls at its joints) keeps out of
+// every part's box (the moving one moved) and of the table, and the facing normal
+// (REFERENCE.md §2) stays within 28 degrees of the heading. The opening drawn in the range
+// is mapped into [the range's least, the largest opening the palm follows from one spot],
+// further capped, where that still reaches the least, at what it follows without crouching
+// much deeper than it did to grab the closed part (handles that sink, on bottom-hinged
+// doors, are followed down); the spot with the shallowest crouch, nearest to standing in
+// front of the handle, is taken. Both hands are planned, with the drawn contact or the
+// part's next one the palm can follow; the more comfortable plan decides the hand. The
+// person's floor is perpendicular to the object's up and lies at its bottom (laptops and
+// microwaves stand on a 75 / 90 cm table above it, drawn in the frames).
+//
+// The camera is then drawn (orientation, focal length, depth, the object's image position)
+// until the whole object, on every frame, lies inside the frame with a 24 px margin, and the
+// person's head, shoulders, arms and pelvis inside it too; among such draws, one where the
+// person's trunk covers less than 40 % of the object's image box. Tall objects take many
+// draws (later draws take wider views, down to 1000 px); when no draw fits the person, the
+// object alone, the person as near to the frame as that allows.
 //
 // Everything is in the OpenCV camera frame in cm (pose.hpp). The object's pose is
 // V = R Psi(s ⊙ F v) + x with R = Rx(pitch) Ry(yaw) Rz(roll) (REFERENCE.md §2).
@@ -23,7 +39,8 @@
 //   3d_info.txt               14 lines: 3 headers, pitch, yaw, roll (rad), translation x, y,
 //                             z (m), dimensions x y z (cm), CAD id, part id, fx, fy
 //   jointstate.txt            per frame: degrees (revolute) or cm (prismatic)
-//   frames/NNNN.jpg           a shaded render of object and person (flat colours, Lambert)
+//   frames/NNNN.jpg           a shaded render of object, person and table (flat colours,
+//                             Lambert)
 //   gt_mask/NNNN_object_mask.npy  uint8 256x256 hard silhouette of the object in the frame
 //                             padded to a 1280 square (rows at offset 280), 1/5 scale;
 //                             d3d: boundary pixels flipped at random (mask_flip_probability)
@@ -54,6 +71,7 @@
 
 #include "hoifit/model.hpp"
 #include "hoifit/pose.hpp"
+#include "hoifit/primitives.hpp"
 #include "hoifit/synth_person.hpp"
 
 namespace hoifit {
@@ -70,6 +88,10 @@ struct SynthOptions {
   uint32_t videos = 1;                  // per category
   uint32_t frames = 0;                  // per video; 0: random in 20..40
   uint64_t seed = 1;
+  // Force the model (index into make_category_models) and its moving part instead of
+  // drawing them (the draws still happen, so the rest of the scene is drawn as before);
+  // out of range: Error (BadInput).
+  std::optional<uint32_t> model_index, part;
 };
 
 // Image geometry shared by every synthetic video.
@@ -94,8 +116,13 @@ struct SynthScene {
   std::vector<bool> interacting;  // per frame: the hand holds the contact vertex
 
   double height_cm = 175;
-  std::array<double, 3> palm_offset_cm{};  // palm target minus contact vertex (d3d)
-  double facing_jitter = 0;                // radians added to the person's yaw
+  // The object frame: the camera frame before R and x (y down, the object's front facing
+  // -z, centred like the model), where the person is planned.
+  std::array<double, 3> palm_offset_cm{};  // palm target minus contact vertex (d3d), object frame
+  double facing_jitter = 0;                // radians added to the person's heading (+z)
+  // Per frame: the floor point midway between the person's ankles, object frame. The same
+  // on every frame: the feet stay planted.
+  std::vector<std::array<double, 3>> stance_cm;
   std::vector<bool> detected;              // per frame: joints3d holds the 49 joints
   double vertex_noise_px = 0;              // sigma of the 2D vertex noise (d3d: 3 px)
   // Probability that a gt_mask pixel on the silhouette's boundary (a 4-neighbour differs)
@@ -121,6 +148,10 @@ ObjectPose synth_object_pose(const ArticulatedModel& model, const SynthScene& sc
 // The person's pose at frame t, in the camera frame (cm).
 PersonPose synth_person_pose(const ArticulatedModel& model, const SynthScene& scene,
                              std::size_t frame);
+// The table a laptop or microwave stands on (table_cm > 0; empty otherwise), in the camera
+// frame: a top under the object, 20 cm wider on either side, its front edge 8 cm in front
+// of the object's, on four legs down to the person's floor. Drawn in frames/*.jpg only.
+SimpleMesh synth_table_mesh(const ArticulatedModel& model, const SynthScene& scene);
 
 // Writes one video folder (created if needed; every file written atomically).
 void write_synth_video(const std::filesystem::path& dir, const ArticulatedModel& model,

@@ -11,7 +11,8 @@
 //
 // Joints open for positive motion, from 0 (closed, the rest pose) to a realistic upper
 // limit: side-hinged doors 0..100-120 degrees (radians in the model), bottom-hinged doors
-// 0..85-90, lids 0..90-150; drawers slide along +z by 0..45 % of their depth (model units).
+// 0..85-90, lids 0..90-150; drawers slide along +z by 0..85 % of their bin's depth (model
+// units).
 // Each movable part has 3 to 6 contact vertices of its own, where a hand grabs it: on its
 // handle, or on the edge opposite its hinge.
 //

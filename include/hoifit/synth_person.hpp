@@ -30,9 +30,13 @@
 // Posing: the chosen hand reaches so that its palm vertex lands on palm_target_cm, by
 // analytic two-bone IK (shoulder-elbow, elbow-palm; elbow bending outwards, down and back);
 // the other arm hangs relaxed, slightly forward of the body. When the target is too low or
-// too far for the standing shoulder, the person crouches (knees bend by two-bone IK, feet
-// stay planted) and leans forward about the hips, together and by the least amount that
-// brings the target within 98% of the arm's reach (at most 0.2 of the height and 35 degrees).
+// too far for the standing shoulder, the person crouches (the pelvis lowers and moves back,
+// the knees bend by two-bone IK, the feet stay planted) and leans forward about the hips:
+// the posture of least effort (crouch / 0.38 of the height + half the lean / 25 degrees,
+// so bending forward comes before squatting) that brings the target within 98% of the
+// arm's reach. The crouch goes down to 0.38 of the height (a deep squat), the lean to 25
+// degrees only: the trunk's normal is the facing normal of REFERENCE.md §2, which so stays
+// within 30 degrees of the heading, and low targets are reached by bending the knees.
 // A target that is still out of reach is pointed at with the arm straight. Without a target
 // both arms hang relaxed. Posing is a pure function of PersonPose (deterministic).
 #pragma once
@@ -85,6 +89,12 @@ struct PersonFrame {
   std::vector<std::array<float, 3>> joints;    // spin::kJointCount, SPIN order
 };
 
+// The joints and palm vertices of a pose without the rest of the mesh (for planning).
+struct PersonSkeleton {
+  std::vector<std::array<float, 3>> joints;   // spin::kJointCount, SPIN order
+  std::array<std::array<float, 3>, 2> palms;  // [Hand]: the palm vertices
+};
+
 class Mannequin {
  public:
   // Height of the standing mannequin in reference units (BodyLayout::reference_height).
@@ -109,6 +119,8 @@ class Mannequin {
   // Poses the body in the camera frame, in cm. Throws Error (BadInput) for a height outside
   // [100, 250] or a non-finite number.
   PersonFrame pose(const PersonPose& pose) const;
+  // The same pose's joints and palm vertices (equal to pose()'s), without the mesh.
+  PersonSkeleton pose_skeleton(const PersonPose& pose) const;
 
   // Limb lengths in cm for a person of the given height (kept exactly by the IK).
   static double upper_arm_length(double height_cm);

@@ -162,11 +162,11 @@ void bottom_door(Design& d, double x0, double x1, double y0, double y1, double f
 // A drawer for the compartment [x0, x1] x [y0, y1] (inside its walls, which are t thick)
 // of a body whose front is at z = front: a front panel over the compartment's walls, an
 // open-topped bin `depth` deep behind it and a horizontal bar handle. It slides out by
-// 45 % of its depth.
+// 85 % of its depth (a full-extension runner).
 void drawer(Design& d, double x0, double x1, double y0, double y1, double front, double depth,
             double t) {
   const double zf = front + kGap;
-  PartDesign& part = d.add_movable(slide({(x0 + x1) / 2, (y0 + y1) / 2, zf}, 0.45 * depth));
+  PartDesign& part = d.add_movable(slide({(x0 + x1) / 2, (y0 + y1) / 2, zf}, 0.85 * depth));
   const double px0 = x0 - t / 2 + 0.2, px1 = x1 + t / 2 - 0.2;
   part.mesh.box({px0, y0 - t / 2 + 0.2, zf}, {px1, y1 + t / 2 - 0.2, zf + 2});
   const double bx0 = x0 + 0.3, bx1 = x1 - 0.3, by0 = y0 + 0.3;

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <charconv>
+#include <limits>
 #include <numbers>
 #include <string>
 
@@ -57,8 +58,12 @@ constexpr double kHandHalfWidth = 0.024;
 // Elbow to palm vertex (the palm is rigid with the forearm).
 const double kElbowToPalm = std::hypot(kForearmLength + kHandHalfLength, kHandHalfThickness);
 
-constexpr double kMaxCrouch = 0.20;  // lowering of the pelvis at full crouch
-constexpr double kMaxLean = 35.0 * std::numbers::pi / 180.0;
+// The deepest crouch (the pelvis lowered by this fraction of the height: a deep squat, the
+// knees bent to about 40 degrees) and the largest forward lean of the trunk. The lean stays
+// below 30 degrees so that the facing normal (REFERENCE.md §2: the trunk's normal) stays
+// within 30 degrees of the heading; a low target is reached by bending the knees.
+constexpr double kMaxCrouch = 0.38;
+constexpr double kMaxLean = 25.0 * std::numbers::pi / 180.0;
 constexpr double kCrouchBack = 0.3;    // the pelvis moves back by this fraction of the crouch
 constexpr double kReachMargin = 0.98;  // crouch/lean until the target is this close
 
@@ -175,7 +180,14 @@ Stance make_stance(const std::array<double, 3>& floor, double yaw,
   return {to_vec(floor), cross(forward, u), u, forward};
 }
 
-// The upper body (everything above the hips) of a given crouch/lean posture.
+// A posture: the pelvis lowered by `crouch` (a fraction of the height; it also moves back
+// by kCrouchBack of that, the knees bending over the planted feet) and the trunk leaned
+// forward about it by `lean` radians.
+struct Posture {
+  double crouch = 0, lean = 0;
+};
+
+// The upper body (everything above the hips) of a posture.
 struct UpperBody {
   Vec pelvis, right, up, forward;  // leaned axes
   Vec at(double r, double h, double f, double height) const {
@@ -183,13 +195,16 @@ struct UpperBody {
   }
 };
 
-UpperBody upper_body(const Stance& st, double height, double posture) {
-  const double crouch = posture * kMaxCrouch, lean = posture * kMaxLean;
+Vec pelvis_of(const Stance& st, double height, double crouch) {
+  return st.at(0.0, kHipHeight - crouch, -kCrouchBack * crouch, height);
+}
+
+UpperBody upper_body(const Stance& st, double height, Posture posture) {
   UpperBody ub;
-  ub.pelvis = st.at(0.0, kHipHeight - crouch, -kCrouchBack * crouch, height);
+  ub.pelvis = pelvis_of(st, height, posture.crouch);
   ub.right = st.right;
-  ub.up = std::cos(lean) * st.up + std::sin(lean) * st.forward;
-  ub.forward = std::cos(lean) * st.forward - std::sin(lean) * st.up;
+  ub.up = std::cos(posture.lean) * st.up + std::sin(posture.lean) * st.forward;
+  ub.forward = std::cos(posture.lean) * st.forward - std::sin(posture.lean) * st.up;
   return ub;
 }
 
@@ -199,33 +214,58 @@ Vec shoulder_of(const UpperBody& ub, Hand hand, double height) {
   return ub.at(side_sign(hand) * kShoulderHalfWidth, kShoulderHeight - kHipHeight, 0.0, height);
 }
 
-// The least posture in [0, 1] (crouch and lean together) that brings `target` within the
-// reach margin of the shoulder; the posture nearest to it when none does.
-double choose_posture(const Stance& st, double height, Hand hand, Vec target) {
+// The posture of least effort, crouch / kMaxCrouch + 0.5 lean / kMaxLean (bending forward
+// comes before squatting), that brings `target` within the reach margin of the shoulder:
+// crouches on a fine grid, for each the least lean in closed form. When none does, the
+// posture that brings the shoulder nearest to the target.
+Posture choose_posture(const Stance& st, double height, Hand hand, Vec target) {
   const double reach = kReachMargin * height * (kUpperArmLength + kElbowToPalm);
-  auto distance = [&](double posture) {
-    return norm(target - shoulder_of(upper_body(st, height, posture), hand, height));
-  };
-  if (distance(0.0) <= reach) return 0.0;
-  constexpr int kSteps = 64;
-  int best = 0;
-  for (int k = 1; k <= kSteps; ++k) {
-    const double s = double(k) / kSteps;
-    if (distance(s) <= reach) {
-      double lo = double(k - 1) / kSteps, hi = s;  // distance(lo) > reach >= distance(hi)
-      for (int i = 0; i < 40; ++i) {
-        const double mid = 0.5 * (lo + hi);
-        if (distance(mid) <= reach) {
-          hi = mid;
-        } else {
-          lo = mid;
-        }
-      }
-      return hi;
+  const double trunk = (kShoulderHeight - kHipHeight) * height;  // pelvis to shoulder line
+  const double cos_max = std::cos(kMaxLean), sin_max = std::sin(kMaxLean);
+  constexpr int kSteps = 76;
+  Posture best, nearest;
+  double best_cost = std::numeric_limits<double>::infinity();
+  double nearest_distance2 = best_cost;
+  for (int k = 0; k <= kSteps; ++k) {
+    const double crouch = kMaxCrouch * k / kSteps;
+    if (crouch / kMaxCrouch >= best_cost) break;  // no deeper crouch costs less
+    // The shoulder is base + trunk (cos(lean) up + sin(lean) forward); with d = target -
+    // base = du up + df forward + ..., |target - shoulder|^2 = |d|^2 + trunk^2 -
+    // 2 trunk (du cos(lean) + df sin(lean)).
+    const Vec base = pelvis_of(st, height, crouch) +
+                     (side_sign(hand) * kShoulderHalfWidth * height) * st.right;
+    const Vec d = target - base;
+    const double du = dot(d, st.up), df = dot(d, st.forward);
+    const double d2 = dot(d, d) + trunk * trunk;
+    // The lean in [0, kMaxLean] nearest to d's direction (alpha = atan2(df, du)).
+    double lean_near = 0.0, along = du;
+    if (df >= 0.0 && sin_max * du - cos_max * df >= 0.0) {
+      lean_near = std::atan2(df, du);
+      along = std::hypot(du, df);
+    } else if (df >= 0.0) {
+      lean_near = kMaxLean;
+      along = du * cos_max + df * sin_max;
     }
-    if (distance(s) < distance(double(best) / kSteps)) best = k;
+    if (d2 - 2.0 * trunk * along < nearest_distance2) {
+      nearest_distance2 = d2 - 2.0 * trunk * along;
+      nearest = {crouch, lean_near};
+    }
+    // Reached where du cos(lean) + df sin(lean) >= K: at lean 0, or from the least lean on.
+    const double K = (d2 - reach * reach) / (2.0 * trunk);
+    double lean = 0.0;
+    if (du < K) {
+      const double rho = std::hypot(du, df);
+      if (K > rho) continue;
+      lean = std::atan2(df, du) - std::acos(K / rho);
+      if (lean < 0.0 || lean > kMaxLean) continue;
+    }
+    const double cost = crouch / kMaxCrouch + 0.5 * lean / kMaxLean;
+    if (cost < best_cost) {
+      best_cost = cost;
+      best = {crouch, lean};
+    }
   }
-  return double(best) / kSteps;
+  return std::isfinite(best_cost) ? best : nearest;
 }
 
 // Poses one arm so that its palm vertex is at `palm_goal` (or as near as the arm allows).
@@ -263,11 +303,12 @@ void pose_arm(const Stance& st, const UpperBody& ub, double height, Hand hand, V
   sk->joints[right ? kRightWrist : kLeftWrist] = wrist;
 }
 
-// The relaxed arm: hanging, a little forward and out, the elbow slightly bent.
-Vec relaxed_palm_goal(const Stance& st, const UpperBody& ub, double height, Hand hand) {
+// The relaxed arm: hanging, a little forward of the trunk (leaning with it) and out, the
+// elbow slightly bent.
+Vec relaxed_palm_goal(const UpperBody& ub, double height, Hand hand) {
   const Vec shoulder = shoulder_of(ub, hand, height);
   const Vec dir =
-      normalized((-1.0) * st.up + 0.3 * st.forward + (0.1 * side_sign(hand)) * st.right);
+      normalized((-1.0) * ub.up + 0.3 * ub.forward + (0.1 * side_sign(hand)) * ub.right);
   return shoulder + (0.95 * height * (kUpperArmLength + kElbowToPalm)) * dir;
 }
 
@@ -304,7 +345,7 @@ Skeleton build_skeleton(const PersonPose& pose) {
   const Stance st = make_stance(pose.floor_position_cm, pose.yaw, pose.up);
   const std::optional<Vec> target =
       pose.palm_target_cm ? std::optional<Vec>(to_vec(*pose.palm_target_cm)) : std::nullopt;
-  const double posture = target ? choose_posture(st, h, pose.hand, *target) : 0.0;
+  const Posture posture = target ? choose_posture(st, h, pose.hand, *target) : Posture{};
   const UpperBody ub = upper_body(st, h, posture);
 
   Skeleton sk;
@@ -345,7 +386,7 @@ Skeleton build_skeleton(const PersonPose& pose) {
 
   for (Hand hand : {Hand::Left, Hand::Right}) {
     const bool reaching = target && hand == pose.hand;
-    pose_arm(st, ub, h, hand, reaching ? *target : relaxed_palm_goal(st, ub, h, hand), &sk);
+    pose_arm(st, ub, h, hand, reaching ? *target : relaxed_palm_goal(ub, h, hand), &sk);
     pose_leg(st, ub, h, hand, &sk);
   }
   return sk;
@@ -421,7 +462,9 @@ std::string Mannequin::body_json(double height_cm) const {
   return out;
 }
 
-PersonFrame Mannequin::pose(const PersonPose& pose) const {
+namespace {
+
+void check_pose(const PersonPose& pose) {
   if (!std::isfinite(pose.height_cm) || pose.height_cm < 100.0 || pose.height_cm > 250.0)
     throw bad_input("mannequin: height " + std::to_string(pose.height_cm) +
                     " cm is outside [100, 250]");
@@ -435,18 +478,45 @@ PersonFrame Mannequin::pose(const PersonPose& pose) const {
   if (!is_finite(pose.floor_position_cm) || !std::isfinite(pose.yaw) ||
       (pose.palm_target_cm && !is_finite(*pose.palm_target_cm)))
     throw bad_input("mannequin: a pose parameter is not finite");
+}
+
+// A rest-shape vertex q of a part posed by its bone frame.
+std::array<float, 3> posed_vertex(const BoneFrame& f, const std::array<double, 3>& q,
+                                  double height) {
+  return to_float(f.origin + height * (q[0] * f.ex + q[1] * f.ey + q[2] * f.ez));
+}
+
+std::vector<std::array<float, 3>> posed_joints(const Skeleton& sk) {
+  std::vector<std::array<float, 3>> joints;
+  joints.reserve(spin::kJointCount);
+  for (const Vec& j : sk.joints) joints.push_back(to_float(j));
+  return joints;
+}
+
+}  // namespace
+
+PersonFrame Mannequin::pose(const PersonPose& pose) const {
+  check_pose(pose);
   const Skeleton sk = build_skeleton(pose);
   PersonFrame frame;
   frame.vertices.reserve(rest_.size());
-  for (std::size_t i = 0; i < rest_.size(); ++i) {
-    const BoneFrame& f = sk.frames[part_of_[i]];
-    const auto& q = rest_[i];
-    frame.vertices.push_back(
-        to_float(f.origin + pose.height_cm * (q[0] * f.ex + q[1] * f.ey + q[2] * f.ez)));
-  }
-  frame.joints.reserve(spin::kJointCount);
-  for (const Vec& j : sk.joints) frame.joints.push_back(to_float(j));
+  for (std::size_t i = 0; i < rest_.size(); ++i)
+    frame.vertices.push_back(posed_vertex(sk.frames[part_of_[i]], rest_[i], pose.height_cm));
+  frame.joints = posed_joints(sk);
   return frame;
+}
+
+PersonSkeleton Mannequin::pose_skeleton(const PersonPose& pose) const {
+  check_pose(pose);
+  const Skeleton sk = build_skeleton(pose);
+  PersonSkeleton out;
+  out.joints = posed_joints(sk);
+  for (const Hand hand : {Hand::Left, Hand::Right}) {
+    const std::uint32_t v = palm_vertex(hand);
+    out.palms[hand == Hand::Left ? 0 : 1] =
+        posed_vertex(sk.frames[part_of_[v]], rest_[v], pose.height_cm);
+  }
+  return out;
 }
 
 double Mannequin::upper_arm_length(double height_cm) { return kUpperArmLength * height_cm; }

@@ -154,10 +154,16 @@ void write_synth_video(const fs::path& dir, const ArticulatedModel& model,
   auto frame_scene = std::make_shared<RasterScene>();
   frame_scene->width = kSynthWidth;
   frame_scene->height = kSynthHeight;
-  RasterModel both{object_vertices + mannequin.vertex_count(), model.triangles};
+  const SimpleMesh table = synth_table_mesh(model, scene);
+  const uint32_t person_triangles = uint32_t(mannequin.triangles().size());
+  RasterModel both{object_vertices + mannequin.vertex_count() + uint32_t(table.vertices.size()),
+                   model.triangles};
   for (const auto& tri : mannequin.triangles())
     both.triangles.push_back({tri[0] + object_vertices, tri[1] + object_vertices,
                               tri[2] + object_vertices});
+  const uint32_t table_base = object_vertices + mannequin.vertex_count();
+  for (const auto& tri : table.triangles)
+    both.triangles.push_back({tri[0] + table_base, tri[1] + table_base, tri[2] + table_base});
   frame_scene->models.push_back(std::move(both));
   auto mask_raster = make_cpu_rasterizer();
   auto frame_raster = make_cpu_rasterizer();
@@ -182,7 +188,7 @@ void write_synth_video(const fs::path& dir, const ArticulatedModel& model,
   const double noise_px = scene.vertex_noise_px;
 
   const Rgb background{235, 235, 232}, base_colour{196, 170, 130}, part_colour{170, 110, 80},
-      person_colour{95, 130, 200};
+      person_colour{95, 130, 200}, table_colour{185, 180, 170};
   const auto& moving = model.parts.at(scene.part);
 
   for (std::size_t t = 0; t < frames; ++t) {
@@ -218,6 +224,7 @@ void write_synth_video(const fs::path& dir, const ArticulatedModel& model,
     // face normal with the light at the camera.
     std::vector<float> all = object;
     for (const auto& p : person.vertices) all.insert(all.end(), p.begin(), p.end());
+    for (const auto& p : table.vertices) all.insert(all.end(), p.begin(), p.end());
     const HardResult hard = frame_raster->render_hard({frame_item}, all);
     const auto& triangles = frame_scene->models[0].triangles;
     std::vector<uint8_t> rgb(std::size_t(kSynthWidth) * kSynthHeight * 3);
@@ -236,7 +243,9 @@ void write_synth_video(const fs::path& dir, const ArticulatedModel& model,
         const double len = std::sqrt(n[0] * n[0] + n[1] * n[1] + n[2] * n[2]) + 1e-30;
         const double shade = 0.35 + 0.65 * std::abs(n[2]) / len;
         const uint32_t ft = uint32_t(face);
-        if (ft >= object_triangles)
+        if (ft >= object_triangles + person_triangles)
+          c = table_colour;
+        else if (ft >= object_triangles)
           c = person_colour;
         else if (ft >= moving.triangle_begin && ft < moving.triangle_end)
           c = part_colour;
