@@ -77,7 +77,7 @@ struct Fixture {
     // Every other weight on and of a size where each term matters.
     pr.weights.facing = 0.7, pr.weights.contact = 3, pr.weights.center = 0.05;
     pr.weights.range = 2, pr.weights.depth = 1.5, pr.weights.pitch = 4, pr.weights.roll = 5;
-    pr.weights.smooth = 3, pr.weights.size = 2;
+    pr.weights.smooth = 3, pr.weights.size = 2, pr.weights.aspect = 0.7;
     pr.iterations = 10;
 
     combo.model = 0;
@@ -195,6 +195,30 @@ TEST(EnergyTerms, SelectionEnergyIsTheReferencesFinalLoss) {
   t.mask = 1, t.contact = 2, t.depth = 3, t.range = 4, t.smooth = 5, t.pitch = 6, t.roll = 7;
   t.size = 8, t.facing = 9, t.center = 100;
   EXPECT_DOUBLE_EQ(t.selection(), 1 + 0.6 + 3 + 4 + 5 + 6 + 7 + 8 + 2.7);
+}
+
+// Smoothness covers every frame step not inside the interaction window (the steps into and
+// out of it too); aspect is the spread of the log scale multipliers.
+TEST(EnergyTerms, SmoothnessCountsTheStepsIntoAndOutOfTheWindowAspectTheLogSpread) {
+  auto rasterizer = make_cpu_rasterizer(2);
+  Fixture fx("refrigerator", 0, 0.0);
+  for (const WeightField& field : kWeightFields) fx.problem.weights.*(field.member) = 0.0;
+  fx.problem.weights.smooth = 1.0;
+  fx.problem.weights.aspect = 2.0;
+  ASSERT_EQ(fx.problem.frames, 5u);
+  fx.problem.interaction = {1, 2};
+  fx.problem.in_interaction = {false, true, true, false, false};
+  const double motion[5] = {0, 1, 3, 6, 10};
+  for (uint32_t t = 0; t < 5; ++t) fx.params[P::kMotion + t] = motion[t];
+  fx.params[P::kScale + 0] = 1, fx.params[P::kScale + 1] = 2, fx.params[P::kScale + 2] = 4;
+  BatchEnergy energy(fx.problem, fx.models, *rasterizer, 2);
+  const auto e = energy.evaluate({fx.combo}, {&fx.params}, 2, false).at(0);
+  // Steps 0-1 (into the window), 2-3 (out of it) and 3-4; not 1-2.
+  EXPECT_NEAR(e.terms.smooth, (1.0 + 9.0 + 16.0) / 3.0, 1e-12);
+  const double l2 = std::log(2.0);
+  EXPECT_NEAR(e.terms.aspect, 2.0 * 2.0 * l2 * l2, 1e-12);
+  fx.params[P::kScale + 1] = fx.params[P::kScale + 2] = 1;  // the CAD's own proportions
+  EXPECT_EQ(energy.evaluate({fx.combo}, {&fx.params}, 2, false).at(0).terms.aspect, 0.0);
 }
 
 TEST(EnergyTerms, EulerXyzInvertsRotationFromEuler) {

@@ -10,6 +10,7 @@
 #include <nlohmann/json.hpp>
 
 #include <cmath>
+#include <cstdio>
 #include <cstdlib>
 #include <fstream>
 #include <iterator>
@@ -83,28 +84,75 @@ std::vector<double> true_params(const Video& video, const ArticulatedModel& mode
   return p;
 }
 
-TEST(SearchConventions, TruePoseHasNearZeroMaskEnergyOnCleanVideos) {
+// The mask term at the true pose of clean videos, at the reference's blur (sigma 1e-4 NDC^2)
+// and at the annealed final blur (SearchOptions::sigma_final_px2 = 0.05 px^2). With ~2500
+// triangles many faces lie within the blur radius of the contour, and 1 - prod(1 - D) over
+// them makes the soft silhouette ~2 px wider than the hard mask at 256 px: the mask term's
+// minimum over the object's scale is then well below 1 at sigma 1e-4, and close to 1 at the
+// final blur, where the true pose also clearly beats one 3 cm to the side.
+TEST(SearchConventions, TruePoseMinimisesTheMaskTermAtTheFinalBlur) {
   for (const char* category : {"refrigerator", "storage_prismatic", "laptop"}) {
     SCOPED_TRACE(category);
     SynthVideo s(category, SynthPreset::Clean, 4);
     ASSERT_TRUE(s.truth);
     const auto focal = *s.video.focal();
-    const FitProblem problem = make_video_problem(s.video, focal[0], focal[1], {1, 2}, Weights{}, 10);
-    auto rasterizer = make_cpu_rasterizer(2);
-    BatchEnergy energy(problem, {s.truth}, *rasterizer, 2);
+    FitProblem problem = make_video_problem(s.video, focal[0], focal[1], {1, 2}, Weights{}, 10);
+    ASSERT_EQ(problem.mask_size, 256u);
     Combination combo;
     combo.part = s.video.annotation->part_id;
     combo.contact_vertex = s.truth->parts[combo.part].contacts.at(0);
     combo.ratio = {50, 50, 50};
     const std::vector<double> truth = true_params(s.video, *s.truth, combo);
-    std::vector<double> off = truth;
-    off[P::kX + 0] += 0.03;  // 3 cm to the side
-    const auto e = energy.evaluate({combo, combo}, {&truth, &off}, 0, false);
-    // Hard synthetic masks against a soft render (sigma 1e-4 blurs over about 2 pixels on
-    // either side of an edge at 256 px): the truth is not at zero, but 3 cm off costs more.
-    EXPECT_LT(e[0].terms.mask, 0.8 * e[1].terms.mask)
-        << "true " << e[0].terms.mask << " vs 3 cm off " << e[1].terms.mask;
+    // Scaled by 0.94 ... 1.03 about the object's centre, and 3 cm to the side.
+    std::vector<std::vector<double>> params;
+    std::vector<double> scales;
+    for (int k = -6; k <= 3; ++k) {
+      scales.push_back(1.0 + 0.01 * k);
+      params.push_back(truth);
+      for (int i = 0; i < 3; ++i) params.back()[P::kScale + i] *= scales.back();
+    }
+    params.push_back(truth);
+    params.back()[P::kX + 0] += 0.03;
+    std::vector<const std::vector<double>*> pointers;
+    for (const auto& p : params) pointers.push_back(&p);
+    const std::vector<Combination> combos(params.size(), combo);
+    auto rasterizer = make_cpu_rasterizer(2);
+    auto best_scale = [&](double sigma, double* at_truth, double* off) {
+      problem.sigma = problem.sigma_final = sigma;
+      BatchEnergy energy(problem, {s.truth}, *rasterizer, 2);
+      const auto e = energy.evaluate(combos, pointers, 0, false);
+      std::size_t best = 0;
+      for (std::size_t i = 0; i < scales.size(); ++i) {
+        if (e[i].terms.mask < e[best].terms.mask) best = i;
+      }
+      *at_truth = e[6].terms.mask;
+      *off = e.back().terms.mask;
+      return scales[best];
+    };
+    double truth_e = 0, off_e = 0;
+    const double reference = best_scale(1e-4, &truth_e, &off_e);
+    EXPECT_LE(reference, 0.97) << "the bias that annealing removes";
+    const double final_sigma = 0.05 / (128.0 * 128.0);
+    const double annealed = best_scale(final_sigma, &truth_e, &off_e);
+    EXPECT_GE(annealed, 0.99);
+    EXPECT_LE(annealed, 1.01);
+    EXPECT_LT(truth_e, 0.5 * off_e) << "true " << truth_e << " vs 3 cm off " << off_e;
   }
+}
+
+TEST(SearchConventions, MaskBlurAnnealsGeometrically) {
+  FitProblem p;
+  p.sigma = 1e-4;
+  p.sigma_final = 1e-6;
+  p.anneal_begin = 100;
+  p.anneal_end = 150;
+  EXPECT_EQ(p.mask_sigma(0), 1e-4);
+  EXPECT_EQ(p.mask_sigma(100), 1e-4);
+  EXPECT_NEAR(p.mask_sigma(125), 1e-5, 1e-12);
+  EXPECT_EQ(p.mask_sigma(150), 1e-6);
+  EXPECT_EQ(p.mask_sigma(200), 1e-6);
+  p.sigma_final = p.sigma;  // no annealing
+  EXPECT_EQ(p.mask_sigma(125), 1e-4);
 }
 
 // Errors of a result against the synthetic truth: orientation (deg), location (cm), motion
@@ -143,42 +191,46 @@ SearchOptions quick_options(uint32_t mask_size, uint32_t iterations) {
 }
 
 // The issue's accuracy bar on clean videos with the true model, part and hand given. Kept
-// fast: 10 frames and 64x64 masks instead of 20-40 frames and 256x256 (the full-size runs are
-// scripts/bench-accuracy.sh's job).
+// fast: 10 frames and 128x128 masks instead of 20-40 frames and 256x256 (at 64x64 the
+// fridge, ~30 px tall, missed 5 cm by the quantisation of its silhouette: 6.2 cm; the
+// full-size runs are scripts/bench-accuracy.sh's job).
 TEST(SearchFit, CleanVideoWithTheTrueModelIsRecovered) {
   for (const char* category : {"refrigerator", "storage_prismatic"}) {
     SCOPED_TRACE(category);
     SynthVideo s(category, SynthPreset::Clean, 10, 3);
-    SearchOptions o = quick_options(64, 200);
+    SearchOptions o = quick_options(128, 200);
     o.model_id = s.truth->id;
     o.part = s.scene.part;
     o.hand = s.scene.hand;
     auto rasterizer = make_cpu_rasterizer(2);
     const FitResult r = fit_video(s.video, s.models, *rasterizer, o);
     const Errors e = errors_of(r, s.video);
-    // The issue asks for 5 degrees; the drawer chest reaches about 6.2 (issue 5's note).
-    EXPECT_LT(e.orientation, std::string(category) == "storage_prismatic" ? 7.0 : 5.0);
-    // Location and size of the fridge: NOT the issue's 5 cm. This fit sits on a flat
-    // scale-depth valley biased by the soft silhouette's ~2 px bloat over the hard mask, so
-    // float-level changes move it: the same video gave 2.5 cm with the renderer of fc80135
-    // and 6.6 cm (dimension 5.1) after the SIMD rewrite (identical math; 5.9 / 6.6 / 7.1 cm
-    // after 180 / 200 / 220 iterations, 6.7-8.8 cm at 128 px), and over seeds 3-8 the 5 cm
-    // bars held on 4 of 6 videos. Bars at the measured level + margin, so that a real
-    // regression still fails; removing the bias is open work (issue 5's note).
-    const bool fridge = std::string(category) == "refrigerator";
-    EXPECT_LT(e.location, fridge ? 8.0 : 5.0);
+    EXPECT_LT(e.orientation, 5.0);
+    std::printf("[ info ] %s: orientation %.2f deg, location %.2f cm, motion %.2f, dimension %.2f cm\n",
+                category, e.orientation, e.location, e.motion, e.dimension);
+    // The issue's bars. Before the blur annealing and the aspect prior (issue 5's note) the
+    // fridge sat on a flat scale-depth valley, biased by the soft silhouette's bloat, at
+    // 6-9 cm, and the chest's depth came out 20-30 cm short.
+    EXPECT_LT(e.location, 5.0);
     EXPECT_LT(e.motion, std::string(category) == "storage_prismatic" ? 2.0 : 5.0);
-    EXPECT_LT(e.dimension, fridge ? 6.0 : 5.0);
+    EXPECT_LT(e.dimension, 5.0);
     EXPECT_EQ(r.window_source, "auto");
     ASSERT_TRUE(r.gt_window);
-    // The inferred window is the truth's up to one frame (a slow last step of a drawer).
+    // The inferred window is the truth's up to one frame, two for the drawer: its first and
+    // last steps (2.7 cm here, eased in and out) move its silhouette by less than a pixel.
     std::size_t differ = 0;
     for (uint32_t t = 0; t < 10; ++t) {
       const bool a = std::count(r.interaction_frames.begin(), r.interaction_frames.end(), t) > 0;
       const bool b = std::count(r.gt_window->begin(), r.gt_window->end(), t) > 0;
       differ += a != b;
     }
-    EXPECT_LE(differ, 1u);
+    auto list = [](const std::vector<uint32_t>& v) {
+      std::string out;
+      for (uint32_t t : v) out += std::to_string(t) + " ";
+      return out;
+    };
+    EXPECT_LE(differ, std::string(category) == "storage_prismatic" ? 2u : 1u) << "inferred " << list(r.interaction_frames) << ", truth "
+                          << list(*r.gt_window);
   }
 }
 

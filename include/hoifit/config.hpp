@@ -27,6 +27,11 @@
 //   roll [gamma]     ReLU(|roll| - 0.2)^2 (not laptops)
 //   smooth           squared frame-to-frame part motion change outside interaction frames
 //   size             ReLU(scale multiplier - 0.1)^2 (second half)
+//   aspect           NOT in the reference: sum_k (log m_k - mean_j log m_j)^2 over the three
+//                    scale multipliers m (all iterations), a prior toward the CAD model's own
+//                    proportions (0: off, the reference). The silhouette of an object seen
+//                    from the front barely constrains its depth: without it, a drawer chest
+//                    came out 21 cm deep instead of 52 (issue 5's note).
 //
 // How the defaults were chosen: mask 80, facing 0.5 and contact 1 are the reference's
 // published example; src/core/config.cpp lists the measurements made so far on the synthetic
@@ -52,13 +57,14 @@ struct Weights {
   double roll = 1.0;
   double smooth = 1.0;
   double size = 0.1;
+  double aspect = 0.3;
 };
 
 struct WeightField {
   std::string_view name;
   double Weights::*member;
 };
-inline constexpr std::array<WeightField, 11> kWeightFields = {{
+inline constexpr std::array<WeightField, 12> kWeightFields = {{
     {"mask", &Weights::mask},
     {"human", &Weights::human},
     {"facing", &Weights::facing},
@@ -70,6 +76,7 @@ inline constexpr std::array<WeightField, 11> kWeightFields = {{
     {"roll", &Weights::roll},
     {"smooth", &Weights::smooth},
     {"size", &Weights::size},
+    {"aspect", &Weights::aspect},
 }};
 
 struct FitConfig {

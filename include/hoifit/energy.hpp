@@ -74,7 +74,7 @@ struct Combination {
 // The per-term values of one evaluation (weighted).
 struct TermValues {
   double mask = 0, facing = 0, contact = 0, center = 0, range = 0, depth = 0, pitch = 0,
-         roll = 0, smooth = 0, size = 0;
+         roll = 0, smooth = 0, size = 0, aspect = 0;
   double selection() const {
     return mask + 0.3 * contact + depth + range + smooth + pitch + roll + size + 0.3 * facing;
   }
@@ -103,6 +103,13 @@ struct FitProblem {
   bool laptop = false;
   Weights weights;
   uint32_t iterations = 200;  // for the centre/size windows
+  // The mask term's blur (RasterOptions::sigma, NDC^2 units): `sigma` (the reference's 1e-4)
+  // until iteration anneal_begin, then geometrically down to sigma_final at anneal_end, held
+  // after it (sigma_final == sigma: no annealing). See SearchOptions::sigma_final_px2.
+  double sigma = 1e-4;
+  double sigma_final = 1e-4;
+  uint32_t anneal_begin = 0, anneal_end = 0;
+  double mask_sigma(uint32_t iteration) const;
 };
 
 // Builds the problem from a loaded video: the camera (fx, fy given: 3d_info.txt's focal, or

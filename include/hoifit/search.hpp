@@ -52,6 +52,22 @@ struct SearchOptions {
   // Mask term resolution: 0 = the video's masks as they are; else a size that divides the
   // video's mask size: the masks are reduced by majority over blocks (tests, quick runs).
   uint32_t mask_size = 0;
+  // The mask term's blur. sigma (NDC^2, RasterOptions::sigma) is the reference's 1e-4 at
+  // first; from anneal_begin to anneal_end (fractions of the iterations) it falls
+  // geometrically to sigma_final_px2 squared mask pixels (sigma_final_px2 / (mask_size/2)^2
+  // in NDC^2) and stays there. Why: with a dense mesh, many faces lie within the blur radius
+  // of the silhouette's contour, and 1 - prod(1 - D) over them makes the soft silhouette
+  // about 2 pixels wider than the object at 256 px; against a hard mask the mask term's
+  // minimum is then a smaller object (measured: -6 % scale at sigma 1e-4, -0.5 % at
+  // 0.016 px^2; issue 5's note). 0 (or >= sigma): no annealing, the reference's behaviour.
+  // The default, 0.05 px^2 from half to three quarters of the iterations, was chosen on clean
+  // videos with the true model given (4 categories, 12 frames, 128 px; issue 5's note): the
+  // dimension errors fell 1.3-3x, the location errors 1.2-1.6x.
+  // Default 0.05 px^2 from 0.5 to 0.75: chosen on clean videos with the true model (128 px
+  // masks, 12 frames, 4 categories; issue 5's note): dimension errors 2-4x smaller.
+  double sigma = 1e-4;
+  double sigma_final_px2 = 0.05;
+  double anneal_begin = 0.5, anneal_end = 0.75;
   unsigned threads = 0;
   std::function<void(const SearchProgress&)> progress;
   const std::atomic<bool>* stop = nullptr;  // set: stop after the current iteration

@@ -9,6 +9,7 @@
 #include <map>
 #include <memory>
 #include <set>
+#include <stdexcept>
 #include <nlohmann/json.hpp>
 #include <sstream>
 #include <string>
@@ -112,7 +113,8 @@ struct Common {
 const std::set<std::string> kCommonOptions = {"cad",    "out",    "model",   "part",  "hand",
                                               "backend", "device", "iters",   "lr",    "config",
                                               "weights", "window", "init",    "focal", "threads",
-                                              "mask-size", "depth"};
+                                              "mask-size", "depth", "sigma", "sigma-final",
+                                              "anneal"};
 
 Common parse_common(const Args& args) {
   Common c;
@@ -152,6 +154,25 @@ Common parse_common(const Args& args) {
   if (args.has("focal")) c.search.focal = args.number("focal", 1000, 1.0, 1e6);
   c.search.threads = unsigned(args.integer("threads", 0, 0, 1024));
   c.search.mask_size = uint32_t(args.integer("mask-size", 0, 0, 4096));
+  c.search.sigma = args.number("sigma", c.search.sigma, 1e-12, 1.0);
+  c.search.sigma_final_px2 = args.number("sigma-final", c.search.sigma_final_px2, 0.0, 1e6);
+  if (args.has("anneal")) {
+    const std::string a = args.str("anneal", "");
+    const auto comma = a.find(',');
+    try {
+      if (comma == std::string::npos) throw std::invalid_argument(a);
+      std::size_t n0 = 0, n1 = 0;
+      c.search.anneal_begin = std::stod(a.substr(0, comma), &n0);
+      c.search.anneal_end = std::stod(a.substr(comma + 1), &n1);
+      if (n0 != comma || n1 != a.size() - comma - 1) throw std::invalid_argument(a);
+    } catch (const std::exception&) {
+      throw bad_input("--anneal must be BEGIN,END (fractions of the iterations), not '" + a + "'");
+    }
+    if (!(c.search.anneal_begin >= 0 && c.search.anneal_begin <= c.search.anneal_end &&
+          c.search.anneal_end <= 1)) {
+      throw bad_input("--anneal needs 0 <= BEGIN <= END <= 1, not '" + a + "'");
+    }
+  }
   if (args.has("quiet")) c.verbosity = Verbosity::Quiet;
   if (args.has("verbose")) c.verbosity = Verbosity::Verbose;
   return c;

@@ -45,7 +45,7 @@ std::vector<std::pair<std::string, double>> term_list(const TermValues& t) {
   return {{"mask", t.mask},     {"facing", t.facing}, {"contact", t.contact},
           {"center", t.center}, {"range", t.range},   {"depth", t.depth},
           {"pitch", t.pitch},   {"roll", t.roll},     {"smooth", t.smooth},
-          {"size", t.size}};
+          {"size", t.size},     {"aspect", t.aspect}};
 }
 
 std::array<double, 3> euler_xyz(const Mat3d& r) {
@@ -365,13 +365,18 @@ TermValues BatchEnergy::rest_terms(const Combination& combo, const std::vector<d
     }
   }
 
-  // Smoothness outside the interaction frames.
+  // Smoothness outside the interaction frames: every step (t, t+1) that is not inside the
+  // window, i.e. not both frames in it. The steps into and out of the window count, so the
+  // part holds the position the hand left it in (a frame after the window whose part starts
+  // far from its mask's, e.g. an open door beyond the blur radius of the closed one, has no
+  // mask gradient of its own; issue 5's note).
   {
+    auto outside = [&](uint32_t t) { return !(pr.in_interaction[t] && pr.in_interaction[t + 1]); };
     std::size_t n = 0;
-    for (uint32_t t = 0; t + 1 < T; ++t) n += pr.in_interaction[t] ? 0 : 1;
+    for (uint32_t t = 0; t + 1 < T; ++t) n += outside(t) ? 1 : 0;
     double sum = 0;
     for (uint32_t t = 0; t + 1 < T && n; ++t) {
-      if (pr.in_interaction[t]) continue;
+      if (!outside(t)) continue;
       const double d = p[P::kMotion + t] - p[P::kMotion + t + 1];
       sum += d * d;
       g[P::kMotion + t] += 2.0 * w.smooth * d / double(n);
@@ -391,11 +396,33 @@ TermValues BatchEnergy::rest_terms(const Combination& combo, const std::vector<d
     out.size = w.size * sum / 3.0;
   }
 
+  // Aspect (hoifit's, not the reference's): the spread of the log scale multipliers. The
+  // mean's own derivative cancels (the deviations sum to zero), so dE/dm_k = 2 w d_k / m_k.
+  if (w.aspect > 0) {
+    std::array<double, 3> l{};
+    for (int k = 0; k < 3; ++k) l[k] = std::log(std::max(p[P::kScale + k], 1e-9));
+    const double mean = (l[0] + l[1] + l[2]) / 3.0;
+    double sum = 0;
+    for (int k = 0; k < 3; ++k) {
+      const double d = l[k] - mean;
+      sum += d * d;
+      if (p[P::kScale + k] > 1e-9) g[P::kScale + k] += 2.0 * w.aspect * d / p[P::kScale + k];
+    }
+    out.aspect = w.aspect * sum;
+  }
+
   if (grad != nullptr) {
     const std::array<double, 6> gr6 = rotation_6d_vjp(r6, gR);
     for (int j = 0; j < 6; ++j) g[P::kR6 + j] += gr6[j];
   }
   return out;
+}
+
+double FitProblem::mask_sigma(uint32_t iteration) const {
+  if (!(sigma_final < sigma) || iteration <= anneal_begin) return sigma;
+  if (iteration >= anneal_end) return sigma_final;
+  const double f = double(iteration - anneal_begin) / double(anneal_end - anneal_begin);
+  return sigma * std::pow(sigma_final / sigma, f);
 }
 
 std::vector<BatchEnergy::Evaluation> BatchEnergy::evaluate(
@@ -435,6 +462,7 @@ std::vector<BatchEnergy::Evaluation> BatchEnergy::evaluate(
   });
 
   RasterOptions options;
+  options.sigma = float(pr.mask_sigma(iteration));
   options.loss = LossKind::Mask;
   options.gradients = gradients;
   const RasterResult raster = rasterizer_.render(items, vertices, options);
@@ -455,7 +483,7 @@ std::vector<BatchEnergy::Evaluation> BatchEnergy::evaluate(
                          gradients ? &e.grad : nullptr, &center_grads[c]);
     e.terms.mask = mask;
     e.total = e.terms.mask + e.terms.facing + e.terms.contact + e.terms.range + e.terms.depth +
-              e.terms.pitch + e.terms.roll + e.terms.smooth;
+              e.terms.pitch + e.terms.roll + e.terms.smooth + e.terms.aspect;
     if (iteration <= pr.iterations / 2) e.total += e.terms.center;
     if (iteration > pr.iterations / 2) e.total += e.terms.size;
   }

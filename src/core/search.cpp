@@ -235,6 +235,15 @@ FitResult fit_video(const Video& input_video,
   FitProblem problem =
       make_video_problem(video, fx, fy, window, options.weights, options.iterations, human);
   problem.depth_mode = options.depth;
+  problem.sigma = options.sigma;
+  problem.sigma_final = options.sigma;
+  if (options.sigma_final_px2 > 0) {
+    const double half = 0.5 * double(problem.mask_size);
+    problem.sigma_final = std::min(options.sigma, options.sigma_final_px2 / (half * half));
+  }
+  problem.anneal_begin = uint32_t(std::lround(options.anneal_begin * options.iterations));
+  problem.anneal_end = std::max(problem.anneal_begin,
+                                uint32_t(std::lround(options.anneal_end * options.iterations)));
 
   // Combinations.
   std::vector<Combination> combos;
@@ -530,8 +539,10 @@ FitResult fit_video(const Video& input_video,
     weights[std::string(field.name)] = options.weights.*(field.member);
   }
   settings["weights"] = weights;
-  settings["sigma"] = 1e-4;
-  settings["mask_size"] = video.mask_size;
+  settings["sigma"] = options.sigma;
+  settings["sigma_final"] = problem.sigma_final;
+  settings["sigma_anneal_iterations"] = {problem.anneal_begin, problem.anneal_end};
+  settings["mask_size"] = problem.mask_size;
   settings["iterations"] = options.iterations;
   settings["lr"] = options.lr;
   settings["init"] = init_name(options.init);
