@@ -55,6 +55,10 @@ include/hoifit/result.hpp).
   --threads N       host threads (default: all)
   --mask-size N     mask term resolution, a divisor of the video's mask size (default: the
                     video's, 256 for D3D-HOI); smaller is faster and coarser
+  --sigma S         mask blur sigma (default 1e-4, NDC^2 units as PyTorch3D's, the reference's)
+  --sigma-final P   the blur it anneals to, in squared mask pixels (default 0.05; 0: no
+                    annealing, the reference's behaviour)
+  --anneal B,E      anneal from fraction B to E of the iterations (default 0.5,0.75)
   --quiet           no progress      --verbose  every combination's energy at the end
 )";
 

@@ -17,6 +17,16 @@
 // defaults stay the first set (the reference's example plus depth 1, size 0.1, centre 0.01,
 // range/pitch/roll/smooth 1) until scripts/bench-accuracy.sh has been run over the whole
 // benchmark; `--weights contact=20,depth=10,size=0.01` gives the second.
+// aspect 0.3 (hoifit's term, not the reference's) and the blur annealing (search.hpp) were
+// chosen on clean videos with the true model (`hoifit synth --preset clean --categories
+// refrigerator,storage_prismatic,laptop,microwave --frames 12 --seed 3`, `hoifit fit VIDEO
+// --model ID --part K --mask-size 128 --backend cpu`), location / dimension cm:
+//   no annealing, aspect 0:   fridge 7.1/5.4, microwave 11.1/8.0, laptop 5.4/2.4, chest 12.3/12.8
+//   annealing, aspect 0:      fridge 4.4/1.6, microwave  5.0/3.4, laptop 0.9/0.7, chest 11.9/11.0
+//   annealing, aspect 0.1:    fridge 2.5/1.0, microwave  5.3/2.3, laptop 1.7/0.4, chest  7.2/3.7
+//   annealing, aspect 0.3:    fridge 4.8/1.8, microwave  4.1/2.0, laptop 0.3/0.3, chest  5.9/2.4
+//   annealing, aspect 1:      fridge 4.1/1.7, microwave  7.7/3.0, laptop 3.2/0.3, chest  3.8/1.4
+// (the "annealing" rows include the smoothness change of energy.cpp; four videos only).
 // With the contact term's rigid curve transform (R_c, t_c) the contact term fixes only the
 // shape of the hand's path, and the depth term (palm against contact vertex, energy.hpp's
 // DepthMode::Contact) the distance.
