@@ -43,6 +43,7 @@
 #include <vector>
 
 #include "hoifit/model.hpp"
+#include "hoifit/raster.hpp"
 
 namespace hoifit {
 
@@ -105,6 +106,22 @@ std::array<double, 2> pose_vertices_projected(const ArticulatedModel& model,
 ObjectPose pose_vjp(const ArticulatedModel& model, const ObjectPose& pose,
                     std::span<const float> grad_vertices, const PinholeCamera& camera, double du,
                     double dv);
+
+// --- The posed path (Rasterizer::render_posed) ----------------------------------------
+// Every vertex of part k is affine in its CAD vertex v: V = A_k v + b_k, with
+// D = diag(s) F (F = diag(1, -1, -1)), a' = F axis, o' = F origin, os = s ⊙ o':
+//   base:      A = R D,     b = x
+//   prismatic: A = R D,     b = x + theta_k R a'
+//   revolute:  A = R Q_k D, b = R (os - Q_k os) + x,   Q_k = Q(a', theta_k)
+
+// The renderer's model of `model`: topology, CAD vertices as rest vertices, parts.
+RasterModel posed_raster_model(const ArticulatedModel& model);
+// The maps [A_k | b_k] of every part, in part order (parts[k]: movable parts, base last).
+std::vector<AffineMap> part_affine_maps(const ArticulatedModel& model, const ObjectPose& pose);
+// The chain from the maps to the pose: given dE/d[A_k | b_k] per part (part order),
+// dE/d(r6, x, s, theta). With grad_maps[k] = PartSums::grad of part k this equals pose_vjp.
+ObjectPose pose_grad_from_maps(const ArticulatedModel& model, const ObjectPose& pose,
+                               std::span<const AffineMap> grad_maps);
 
 // One posed vertex in double (contact vertices, tests).
 Vec3d pose_vertex(const ArticulatedModel& model, const ObjectPose& pose, uint32_t vertex);

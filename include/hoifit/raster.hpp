@@ -34,6 +34,14 @@ namespace hoifit {
 struct RasterModel {
   uint32_t vertex_count = 0;
   std::vector<std::array<uint32_t, 3>> triangles;
+  // Optional, for Rasterizer::render_posed (empty: the model is rendered from given
+  // vertices only): the canonical vertices (e.g. CAD frame), vertex_count of them, and the
+  // model's parts as consecutive vertex ranges: part k holds the vertices
+  // [part_end[k - 1], part_end[k]) (part_end[-1] = 0); part_end ascends strictly and ends at
+  // vertex_count. Every vertex of part k is posed by that part's affine map.
+  std::vector<std::array<float, 3>> rest;
+  std::vector<uint32_t> part_end;
+  uint32_t part_count() const { return uint32_t(part_end.size()); }
 };
 
 // Everything that stays fixed while an optimiser iterates: image size, models, masks.
@@ -54,6 +62,40 @@ struct RasterItem {
 };
 
 enum class LossKind { Mask, Mse, None };
+
+// The posed path (Rasterizer::render_posed): an item's mesh is its model's rest vertices
+// moved by one affine map per part, V = A_k v + b_k. A map is the 3x4 matrix [A_k | b_k],
+// row-major (A row 0, b 0, A row 1, b 1, ...). Maps are given in double; the Vulkan backend
+// computes in float (12 floats per part per item go to the device), the CPU backend poses
+// and reduces in double (renders in float).
+using AffineMap = std::array<double, 12>;
+
+struct PosedItem {
+  uint32_t model = 0;       // index into scene.models (must have rest vertices and parts)
+  uint32_t mask = 0;        // index into scene.masks (unused with LossKind::None)
+  uint32_t map_offset = 0;  // first of this item's maps (one per part of its model)
+  float weight = 1.0f;      // as RasterItem::weight
+  std::array<float, 4> K{};  // fx, fy, cx, cy in mask pixels
+};
+
+// Per item and part, sums over the part's vertices i (v_i the rest vertex, V_i = (X, Y, Z)
+// the posed one, g_i = dE/dV_i, (U_i, V_i) the projection of V_i by the call's
+// `sum_camera` (fx, fy, cx, cy): U = fx X / Z + cx, V = fy Y / Z + cy). 3x4 matrices
+// row-major like AffineMap:
+struct PartSums {
+  AffineMap grad{};  // G = sum_i g_i [v_i; 1]^T = dE/d[A_k | b_k] (0 without gradients)
+  AffineMap du{};    // JU = sum_i dU_i/dV_i [v_i; 1]^T = d(sum U)/d[A_k | b_k]
+  AffineMap dv{};    // JV likewise for sum V
+  std::array<double, 2> uv{};  // sum_i U_i, sum_i V_i
+};
+
+struct PosedResult {
+  std::vector<float> energy;      // per item
+  std::vector<PartSums> parts;    // at the items' map offsets (the maps' layout)
+  std::vector<float> silhouette;  // as RasterResult
+  uint64_t pairs = 0, pairs_within = 0;
+  uint32_t bin_regrows = 0, submissions = 0;
+};
 
 struct RasterOptions {
   float sigma = 1e-4f;
@@ -98,6 +140,15 @@ class Rasterizer {
                               const RasterOptions& options) = 0;
   virtual HardResult render_hard(const std::vector<RasterItem>& items,
                                  const std::vector<float>& vertices) = 0;
+  // The posed path: each item's vertices are posed from its maps on the backend (the
+  // device for Vulkan), rendered as render() renders them, and only the energies and the
+  // per-part sums come back. maps: the items' maps at their offsets. An item with a
+  // non-finite map (or one that overflows float, on Vulkan) gets a NaN energy and NaN sums.
+  // options.gradients false: PartSums::grad stays 0 (the other sums are computed).
+  virtual PosedResult render_posed(const std::vector<PosedItem>& items,
+                                   const std::vector<AffineMap>& maps,
+                                   const std::array<double, 4>& sum_camera,
+                                   const RasterOptions& options) = 0;
 };
 
 // threads = 0: all hardware threads.
@@ -112,6 +163,11 @@ std::unique_ptr<Rasterizer> make_vulkan_rasterizer(int device = -1);
 void validate_raster_call(const RasterScene& scene, const std::vector<RasterItem>& items,
                           const std::vector<float>& vertices, const RasterOptions& options);
 void validate_raster_scene(const RasterScene& scene);
+// The same for render_posed: also that each item's model has rest vertices and parts, its
+// maps lie within `maps`, and the sum camera is finite.
+void validate_posed_call(const RasterScene& scene, const std::vector<PosedItem>& items,
+                         const std::vector<AffineMap>& maps, const std::array<double, 4>& sum_camera,
+                         const RasterOptions& options);
 
 // The derived constants, as both backends use them.
 struct RasterConstants {

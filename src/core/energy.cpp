@@ -162,7 +162,7 @@ BatchEnergy::BatchEnergy(const FitProblem& problem,
   scene->width = problem.mask_size;
   scene->height = problem.mask_size;
   for (const auto& model : models_) {
-    scene->models.push_back(RasterModel{uint32_t(model->vertices.size()), model->triangles});
+    scene->models.push_back(posed_raster_model(*model));
   }
   scene->masks = problem.masks;
   impl_->scene = scene;
@@ -405,39 +405,35 @@ std::vector<BatchEnergy::Evaluation> BatchEnergy::evaluate(
   const uint32_t T = pr.frames;
   const std::size_t C = combos.size();
   if (params.size() != C) throw internal_error("BatchEnergy::evaluate: params/combos mismatch");
-  // Items: combination-major, frame-minor.
-  std::vector<RasterItem> items(C * T);
-  std::vector<uint32_t> first_vertex(C * T);
-  uint32_t vertex_count = 0;
+  // Items: combination-major, frame-minor; each with one affine map per part of its model
+  // (pose.hpp): the renderer poses the vertices itself and returns per-part sums.
+  std::vector<PosedItem> items(C * T);
+  std::vector<ObjectPose> poses(C * T);
+  uint32_t map_count = 0;
   for (std::size_t c = 0; c < C; ++c) {
-    const uint32_t nv = uint32_t(models_.at(combos[c].model)->vertices.size());
+    const uint32_t parts = uint32_t(models_.at(combos[c].model)->parts.size());
     for (uint32_t t = 0; t < T; ++t) {
-      RasterItem& item = items[c * T + t];
+      PosedItem& item = items[c * T + t];
       item.model = combos[c].model;
       item.mask = t;
-      item.vertex_offset = vertex_count;
+      item.map_offset = map_count;
       item.weight = float(pr.weights.mask / T);
       item.K = pr.mask_K;
-      first_vertex[c * T + t] = vertex_count;
-      vertex_count += nv;
+      poses[c * T + t] = frame_pose(combos[c], *params[c], t);
+      map_count += parts;
     }
   }
-  std::vector<float> vertices(std::size_t(vertex_count) * 3);
-  std::vector<std::array<double, 2>> sums(C * T);
+  std::vector<AffineMap> maps(map_count);
   impl_->pool.parallel_for(C * T, [&](std::size_t i) {
-    const std::size_t c = i / T;
-    const uint32_t t = uint32_t(i % T);
-    const ArticulatedModel& m = *models_[combos[c].model];
-    const ObjectPose pose = frame_pose(combos[c], *params[c], t);
-    sums[i] = pose_vertices_projected(
-        m, pose, pr.camera,
-        std::span<float>(vertices.data() + 3 * std::size_t(first_vertex[i]), 3 * m.vertices.size()));
+    const std::vector<AffineMap> item_maps = part_affine_maps(*models_[items[i].model], poses[i]);
+    std::copy(item_maps.begin(), item_maps.end(), maps.begin() + items[i].map_offset);
   });
 
   RasterOptions options;
   options.loss = LossKind::Mask;
   options.gradients = gradients;
-  const RasterResult raster = rasterizer_.render(items, vertices, options);
+  const std::array<double, 4> camera{pr.camera.fx, pr.camera.fy, pr.camera.cx, pr.camera.cy};
+  const PosedResult raster = rasterizer_.render_posed(items, maps, camera, options);
 
   std::vector<Evaluation> out(C);
   std::vector<std::array<double, 2>> center_grads(C);
@@ -445,8 +441,11 @@ std::vector<BatchEnergy::Evaluation> BatchEnergy::evaluate(
     std::array<double, 2> total_sums{0.0, 0.0};
     double mask = 0;
     for (uint32_t t = 0; t < T; ++t) {
-      total_sums[0] += sums[c * T + t][0];
-      total_sums[1] += sums[c * T + t][1];
+      const PosedItem& item = items[c * T + t];
+      for (std::size_t k = 0; k < models_[item.model]->parts.size(); ++k) {
+        total_sums[0] += raster.parts[item.map_offset + k].uv[0];
+        total_sums[1] += raster.parts[item.map_offset + k].uv[1];
+      }
       mask += raster.energy[c * T + t];
     }
     Evaluation& e = out[c];
@@ -460,24 +459,21 @@ std::vector<BatchEnergy::Evaluation> BatchEnergy::evaluate(
     if (iteration > pr.iterations / 2) e.total += e.terms.size;
   }
   if (gradients) {
-    std::vector<ObjectPose> pose_grads(C * T);
-    impl_->pool.parallel_for(C * T, [&](std::size_t i) {
-      const std::size_t c = i / T;
-      const uint32_t t = uint32_t(i % T);
-      const ArticulatedModel& m = *models_[combos[c].model];
-      const ObjectPose pose = frame_pose(combos[c], *params[c], t);
-      pose_grads[i] = pose_vjp(
-          m, pose,
-          std::span<const float>(raster.grad.data() + 3 * std::size_t(first_vertex[i]),
-                                 3 * m.vertices.size()),
-          pr.camera, center_grads[c][0], center_grads[c][1]);
-    });
-    for (std::size_t c = 0; c < C; ++c) {
+    impl_->pool.parallel_for(C, [&](std::size_t c) {
       const ArticulatedModel& m = *models_[combos[c].model];
       const bool prismatic = m.joints.at(combos[c].part).type == JointType::Prismatic;
+      const auto [du, dv] = center_grads[c];
       std::vector<double>& g = out[c].grad;
+      std::vector<AffineMap> grad_maps(m.parts.size());
       for (uint32_t t = 0; t < T; ++t) {
-        const ObjectPose& pg = pose_grads[c * T + t];
+        const std::size_t i = c * T + t;
+        // dE/d[A_k | b_k]: the renderer's G plus the centre term's du JU + dv JV.
+        for (std::size_t k = 0; k < m.parts.size(); ++k) {
+          const PartSums& sums = raster.parts[items[i].map_offset + k];
+          for (int j = 0; j < 12; ++j)
+            grad_maps[k][j] = sums.grad[j] + du * sums.du[j] + dv * sums.dv[j];
+        }
+        const ObjectPose pg = pose_grad_from_maps(m, poses[i], grad_maps);
         for (int j = 0; j < 6; ++j) g[P::kR6 + j] += pg.r6[j];
         for (int k = 0; k < 3; ++k) {
           g[P::kX + k] += 100.0 * pg.x[k];
@@ -485,7 +481,7 @@ std::vector<BatchEnergy::Evaluation> BatchEnergy::evaluate(
         }
         g[P::kMotion + t] += (prismatic ? 100.0 : 1.0) * pg.theta[combos[c].part];
       }
-    }
+    });
   }
   for (Evaluation& e : out) {
     bool finite = std::isfinite(e.total);

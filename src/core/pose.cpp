@@ -305,6 +305,129 @@ std::array<double, 2> pose_vertices_projected(const ArticulatedModel& model,
   return sums;
 }
 
+// --- The posed path --------------------------------------------------------------------
+// Notation as in pose.hpp: D = diag(d), d = s ⊙ f with f = (1, -1, -1) (F's diagonal), so
+// that A = R D (base, prismatic) or A = R Q D (revolute), i.e. A[r][c] = M[r][c] d_c with
+// M = R or R Q. AffineMap layout: A[r][c] at 4 r + c, b[r] at 4 r + 3.
+
+RasterModel posed_raster_model(const ArticulatedModel& model) {
+  RasterModel out;
+  out.vertex_count = uint32_t(model.vertices.size());
+  out.triangles = model.triangles;
+  out.rest = model.vertices;
+  for (const Part& part : model.parts) out.part_end.push_back(part.vertex_end);
+  return out;
+}
+
+std::vector<AffineMap> part_affine_maps(const ArticulatedModel& model, const ObjectPose& pose) {
+  check_theta(model, pose, "part_affine_maps");
+  const Mat3d rotation = rotation_from_6d(pose.r6);
+  const Vec3d d = hadamard(pose.s, cad_to_camera({1, 1, 1}));
+  std::vector<AffineMap> maps;
+  maps.reserve(model.parts.size());
+  for (const Part& part : model.parts) {
+    const PartMotion motion = part_motion(model, pose, part);
+    Mat3d m = rotation;  // A = M D
+    Vec3d b = pose.x;
+    if (motion.moves && motion.type == JointType::Prismatic) {
+      b = add(b, scaled(mul(rotation, motion.axis), motion.theta));
+    } else if (motion.moves) {
+      for (int r = 0; r < 3; ++r)
+        for (int c = 0; c < 3; ++c)
+          m[r][c] = rotation[r][0] * motion.rotation[0][c] + rotation[r][1] * motion.rotation[1][c] +
+                    rotation[r][2] * motion.rotation[2][c];
+      const Vec3d& os = motion.origin_scaled;
+      b = add(b, mul(rotation, sub(os, mul(motion.rotation, os))));
+    }
+    AffineMap map{};
+    for (int r = 0; r < 3; ++r) {
+      for (int c = 0; c < 3; ++c) map[4 * r + c] = m[r][c] * d[c];
+      map[4 * r + 3] = b[r];
+    }
+    maps.push_back(map);
+  }
+  return maps;
+}
+
+ObjectPose pose_grad_from_maps(const ArticulatedModel& model, const ObjectPose& pose,
+                               std::span<const AffineMap> grad_maps) {
+  check_theta(model, pose, "pose_grad_from_maps");
+  if (grad_maps.size() != model.parts.size())
+    throw internal_error("pose_grad_from_maps: " + std::to_string(grad_maps.size()) +
+                         " maps for " + std::to_string(model.parts.size()) + " parts");
+  const Mat3d rotation = rotation_from_6d(pose.r6);
+  const Vec3d f = cad_to_camera({1, 1, 1});
+  const Vec3d d = hadamard(pose.s, f);
+  ObjectPose grad;
+  grad.s = {0, 0, 0};
+  grad.theta.assign(model.movable_count(), 0.0);
+  Mat3d grad_rotation{};
+  for (std::size_t k = 0; k < model.parts.size(); ++k) {
+    const Part& part = model.parts[k];
+    const AffineMap& gm = grad_maps[k];
+    Mat3d gA;  // dE/dA
+    Vec3d gb;  // dE/db
+    for (int r = 0; r < 3; ++r) {
+      for (int c = 0; c < 3; ++c) gA[r][c] = gm[4 * r + c];
+      gb[r] = gm[4 * r + 3];
+    }
+    grad.x = add(grad.x, gb);  // b = x + ...
+    const PartMotion motion = part_motion(model, pose, part);
+    if (!motion.moves || motion.type == JointType::Prismatic) {
+      // A[r][c] = R[r][c] d_c: dR[r][c] += gA[r][c] d_c, ds_c += f_c sum_r R[r][c] gA[r][c].
+      for (int r = 0; r < 3; ++r)
+        for (int c = 0; c < 3; ++c) {
+          grad_rotation[r][c] += gA[r][c] * d[c];
+          grad.s[c] += f[c] * rotation[r][c] * gA[r][c];
+        }
+      if (motion.moves) {
+        // b = x + theta R a': dR += theta gb a'^T, dtheta = gb · R a'.
+        add_outer(grad_rotation, scaled(gb, motion.theta), motion.axis);
+        grad.theta[static_cast<std::size_t>(part.joint)] += dot(gb, mul(rotation, motion.axis));
+      }
+      continue;
+    }
+    // Revolute: A = R Q D, b = R w + x with w = os - Q os, os = s ⊙ o'.
+    const Mat3d& Q = motion.rotation;
+    const Vec3d& os = motion.origin_scaled;
+    Mat3d gQ{};  // dE/dQ
+    // From A[r][c] = sum_m R[r][m] Q[m][c] d_c:
+    //   dR[r][m] += sum_c gA[r][c] Q[m][c] d_c, dQ[m][c] += sum_r R[r][m] gA[r][c] d_c,
+    //   ds_c += f_c sum_r (R Q)[r][c] gA[r][c].
+    for (int r = 0; r < 3; ++r)
+      for (int m = 0; m < 3; ++m)
+        for (int c = 0; c < 3; ++c) {
+          grad_rotation[r][m] += gA[r][c] * Q[m][c] * d[c];
+          gQ[m][c] += rotation[r][m] * gA[r][c] * d[c];
+        }
+    for (int c = 0; c < 3; ++c) {
+      double through = 0.0;
+      for (int r = 0; r < 3; ++r) {
+        const double rq = rotation[r][0] * Q[0][c] + rotation[r][1] * Q[1][c] + rotation[r][2] * Q[2][c];
+        through += rq * gA[r][c];
+      }
+      grad.s[c] += f[c] * through;
+    }
+    // From b: dR += gb w^T; with h = R^T gb: dos = h - Q^T h (ds_c += dos_c o'_c),
+    // dQ += -h os^T.
+    add_outer(grad_rotation, gb, sub(os, mul(Q, os)));
+    const Vec3d h = mul_transposed(rotation, gb);
+    const Vec3d dos = sub(h, mul_transposed(Q, h));
+    for (int c = 0; c < 3; ++c) grad.s[c] += dos[c] * motion.origin[c];
+    add_outer(gQ, scaled(h, -1.0), os);
+    // dQ/dtheta = [a']x Q: dtheta = sum_{m,c} gQ[m][c] (a' x Q column c)_m.
+    double dtheta = 0.0;
+    for (int c = 0; c < 3; ++c) {
+      const Vec3d column{Q[0][c], Q[1][c], Q[2][c]};
+      const Vec3d turned = cross(motion.axis, column);
+      for (int m = 0; m < 3; ++m) dtheta += gQ[m][c] * turned[m];
+    }
+    grad.theta[static_cast<std::size_t>(part.joint)] += dtheta;
+  }
+  grad.r6 = rotation_6d_vjp(pose.r6, grad_rotation);
+  return grad;
+}
+
 Vec3d pose_vertex(const ArticulatedModel& model, const ObjectPose& pose, uint32_t vertex) {
   check_theta(model, pose, "pose_vertex");
   check_vertex(model, vertex, "pose_vertex");

@@ -45,6 +45,54 @@ void validate_raster_scene(const RasterScene& scene) {
           throw bad_input("renderer: model " + std::to_string(i) + " has a face index " +
                           std::to_string(v) + " past its " +
                           std::to_string(model.vertex_count) + " vertices");
+    // Posing data (optional): rest vertices and consecutive part ranges.
+    const std::string name = "renderer: model " + std::to_string(i);
+    if (model.rest.empty() && model.part_end.empty()) continue;
+    if (model.rest.size() != model.vertex_count)
+      throw bad_input(name + " has " + std::to_string(model.rest.size()) +
+                      " rest vertices for " + std::to_string(model.vertex_count) + " vertices");
+    for (const auto& v : model.rest)
+      for (float c : v)
+        if (!std::isfinite(c)) throw bad_input(name + " has a non-finite rest vertex");
+    uint32_t previous = 0;
+    for (uint32_t end : model.part_end) {
+      if (end <= previous)
+        throw bad_input(name + ": part ranges must ascend strictly (an empty part?)");
+      previous = end;
+    }
+    if (previous != model.vertex_count)
+      throw bad_input(name + ": its parts end at vertex " + std::to_string(previous) + ", not at " +
+                      std::to_string(model.vertex_count));
+  }
+}
+
+void validate_posed_call(const RasterScene& scene, const std::vector<PosedItem>& items,
+                         const std::vector<AffineMap>& maps, const std::array<double, 4>& sum_camera,
+                         const RasterOptions& options) {
+  if (!(options.sigma > 0.0f) || !std::isfinite(options.sigma))
+    throw bad_input("renderer: sigma must be positive and finite");
+  for (double c : sum_camera)
+    if (!std::isfinite(c)) throw bad_input("renderer: non-finite sum camera");
+  for (size_t i = 0; i < items.size(); ++i) {
+    const PosedItem& it = items[i];
+    const std::string name = "renderer: item " + std::to_string(i);
+    if (it.model >= scene.models.size())
+      throw bad_input(name + ": model " + std::to_string(it.model) + " not in the scene");
+    const RasterModel& model = scene.models[it.model];
+    if (model.part_count() == 0)
+      throw bad_input(name + ": model " + std::to_string(it.model) +
+                      " has no rest vertices and parts to pose");
+    if (options.loss != LossKind::None && it.mask >= scene.masks.size())
+      throw bad_input(name + ": mask " + std::to_string(it.mask) + " not in the scene");
+    if (size_t(it.map_offset) + model.part_count() > maps.size())
+      throw bad_input(name + ": maps " + std::to_string(it.map_offset) + ".." +
+                      std::to_string(size_t(it.map_offset) + model.part_count()) + " past the " +
+                      std::to_string(maps.size()) + " given");
+    for (float k : it.K)
+      if (!std::isfinite(k)) throw bad_input(name + ": non-finite intrinsics");
+    if (!(it.K[0] > 0.0f) || !(it.K[1] > 0.0f))
+      throw bad_input(name + ": focal lengths must be positive");
+    if (!std::isfinite(it.weight)) throw bad_input(name + ": non-finite weight");
   }
 }
 
@@ -100,6 +148,22 @@ std::vector<uint8_t> finite_items(const std::vector<RasterItem>& items,
         ok[i] = 0;
         break;
       }
+  }
+  return ok;
+}
+
+std::vector<uint8_t> finite_posed_items(const std::vector<PosedItem>& items,
+                                        const std::vector<AffineMap>& maps,
+                                        const RasterScene& scene, bool as_float) {
+  std::vector<uint8_t> ok(items.size(), 1);
+  for (size_t i = 0; i < items.size(); ++i) {
+    const uint32_t parts = scene.models[items[i].model].part_count();
+    for (uint32_t k = 0; k < parts && ok[i]; ++k)
+      for (double c : maps[items[i].map_offset + k])
+        if (!std::isfinite(c) || (as_float && !std::isfinite(static_cast<float>(c)))) {
+          ok[i] = 0;
+          break;
+        }
   }
   return ok;
 }

@@ -20,6 +20,12 @@ ModelAdjacency build_adjacency(const RasterModel& model);
 std::vector<uint8_t> finite_items(const std::vector<RasterItem>& items,
                                   const std::vector<float>& vertices, const RasterScene& scene);
 
+// 1 per posed item whose maps are all finite (in float too, when as_float: what the Vulkan
+// backend uploads).
+std::vector<uint8_t> finite_posed_items(const std::vector<PosedItem>& items,
+                                        const std::vector<AffineMap>& maps,
+                                        const RasterScene& scene, bool as_float);
+
 // A HardResult for `pixels` pixels of each of `items` items, with nothing covered.
 HardResult empty_hard_result(size_t items, size_t pixels);
 

@@ -1,9 +1,15 @@
-// The CPU Rasterizer: validation around SoftRasterCpu<float>.
+// The CPU Rasterizer: validation around SoftRasterCpu<float>, and the posed path: the
+// items' vertices posed from their maps (kernels/pose_math.glsl in double, stored as float
+// for the renderer), rendered by the same core, and reduced per part (the same kernel, in
+// double: sequential sums per part, so the sums are as precise as the host's were).
 #include <cmath>
+#include <limits>
 #include <memory>
 
 #include "core/raster_common.hpp"
+#include "cpu/pose_kernels.hpp"
 #include "cpu/raster_cpu.hpp"
+#include "cpu/thread_pool.hpp"
 #include "hoifit/error.hpp"
 
 namespace hoifit {
@@ -11,7 +17,7 @@ namespace {
 
 class CpuRasterizer final : public Rasterizer {
  public:
-  explicit CpuRasterizer(unsigned threads) : core_(threads) {}
+  explicit CpuRasterizer(unsigned threads) : core_(threads), pool_(threads) {}
   std::string name() const override { return "cpu"; }
 
   void set_scene(std::shared_ptr<const RasterScene> scene) override {
@@ -42,6 +48,65 @@ class CpuRasterizer final : public Rasterizer {
     return core_.render_hard(items, vertices.data());
   }
 
+  PosedResult render_posed(const std::vector<PosedItem>& items, const std::vector<AffineMap>& maps,
+                           const std::array<double, 4>& sum_camera,
+                           const RasterOptions& options) override {
+    if (!scene_) throw internal_error("renderer: render_posed() before set_scene()");
+    validate_posed_call(*scene_, items, maps, sum_camera, options);
+    // Items as the core renders them: vertices at consecutive offsets.
+    std::vector<RasterItem> raster_items(items.size());
+    uint32_t vertex_count = 0;
+    for (size_t i = 0; i < items.size(); ++i) {
+      const PosedItem& it = items[i];
+      raster_items[i] = RasterItem{it.model, it.mask, vertex_count, it.weight, it.K};
+      vertex_count += scene_->models[it.model].vertex_count;
+    }
+    std::vector<float> vertices(size_t(vertex_count) * 3);
+    pool_.parallel_for(items.size(), [&](size_t i) {
+      for_each_vertex(items[i], maps, [&](uint32_t v, const glm::dvec3& posed, const glm::dvec3&) {
+        float* out = vertices.data() + 3 * (size_t(raster_items[i].vertex_offset) + v);
+        for (int c = 0; c < 3; ++c) out[c] = static_cast<float>(posed[c]);
+      });
+    });
+    cpu::SoftOutput<float> r = core_.render(raster_items, vertices.data(), vertices.size(), options);
+
+    PosedResult out;
+    out.energy = std::move(r.energy);
+    out.silhouette = std::move(r.silhouette);
+    out.pairs = r.pairs;
+    out.pairs_within = r.pairs_within;
+    out.parts.assign(maps.size(), PartSums{});
+    const glm::dvec4 camera(sum_camera[0], sum_camera[1], sum_camera[2], sum_camera[3]);
+    const bool gradients = options.gradients && options.loss != LossKind::None;
+    const std::vector<uint8_t> finite = finite_posed_items(items, maps, *scene_, false);
+    pool_.parallel_for(items.size(), [&](size_t i) {
+      const PosedItem& it = items[i];
+      const RasterModel& model = scene_->models[it.model];
+      std::vector<kernels::d::PartSums> sums(model.part_count(), kernels::d::part_sums_zero());
+      uint32_t part = 0;
+      for_each_vertex(it, maps, [&](uint32_t v, const glm::dvec3& posed, const glm::dvec3& rest) {
+        while (v >= model.part_end[part]) ++part;
+        glm::dvec3 g(0.0);
+        if (gradients) {
+          const float* gv = r.grad.data() + 3 * (size_t(raster_items[i].vertex_offset) + v);
+          g = glm::dvec3(gv[0], gv[1], gv[2]);
+        }
+        kernels::d::part_sums_add_vertex(sums[part], rest, posed, g, camera);
+      });
+      for (uint32_t k = 0; k < model.part_count(); ++k)
+        out.parts[it.map_offset + k] = to_part_sums(sums[k]);
+      if (!finite[i]) {
+        out.energy[i] = std::numeric_limits<float>::quiet_NaN();
+        for (uint32_t k = 0; k < model.part_count(); ++k) {
+          PartSums& p = out.parts[it.map_offset + k];
+          for (AffineMap* m : {&p.grad, &p.du, &p.dv}) m->fill(std::numeric_limits<double>::quiet_NaN());
+          p.uv.fill(std::numeric_limits<double>::quiet_NaN());
+        }
+      }
+    });
+    return out;
+  }
+
  private:
   void check(const std::vector<RasterItem>& items, const std::vector<float>& vertices,
              const RasterOptions& options) const {
@@ -49,7 +114,35 @@ class CpuRasterizer final : public Rasterizer {
     validate_raster_call(*scene_, items, vertices, options);
   }
 
+  // Calls fn(v, posed, rest) for every vertex of the item's model in order, posed in double
+  // from the item's maps (kernels::d::pose_point).
+  template <class Fn>
+  void for_each_vertex(const PosedItem& item, const std::vector<AffineMap>& maps, Fn&& fn) const {
+    const RasterModel& model = scene_->models[item.model];
+    uint32_t v = 0;
+    for (uint32_t k = 0; k < model.part_count(); ++k) {
+      const AffineMap& m = maps[item.map_offset + k];
+      const glm::dvec4 row0(m[0], m[1], m[2], m[3]), row1(m[4], m[5], m[6], m[7]),
+          row2(m[8], m[9], m[10], m[11]);
+      for (; v < model.part_end[k]; ++v) {
+        const glm::dvec3 rest(model.rest[v][0], model.rest[v][1], model.rest[v][2]);
+        fn(v, kernels::d::pose_point(row0, row1, row2, rest), rest);
+      }
+    }
+  }
+
+  static PartSums to_part_sums(const kernels::d::PartSums& s) {
+    PartSums out;
+    const glm::dvec4 rows[9] = {s.g0, s.g1, s.g2, s.u0, s.u1, s.u2, s.v0, s.v1, s.v2};
+    AffineMap* targets[3] = {&out.grad, &out.du, &out.dv};
+    for (int k = 0; k < 9; ++k)
+      for (int c = 0; c < 4; ++c) (*targets[k / 3])[4 * (k % 3) + c] = rows[k][c];
+    out.uv = {s.uv.x, s.uv.y};
+    return out;
+  }
+
   cpu::SoftRasterCpu<float> core_;
+  ThreadPool pool_;
   std::shared_ptr<const RasterScene> scene_;
 };
 

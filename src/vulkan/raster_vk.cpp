@@ -16,6 +16,17 @@
 // memory budget. A sub-batch whose bins overflow is redone with larger bins (counted in
 // RasterResult::bin_regrows). Per call the host uploads item descriptors and vertices and
 // reads back energies and vertex gradients (and silhouettes only when asked).
+//
+// The posed path (render_posed) adds two dispatches around the same eight:
+//   pose_vertices (vertex, item)    V = A_k v + b_k from the item's part maps, into a device
+//                                   buffer that face_setup and vertex_grad read
+//   pose_reduce   (part, item)      after vertex_grad (whose output stays on the device):
+//                                   the part's sums G, JU, JV, SU, SV (kernels/pose_math.glsl)
+// The rest vertices, per-vertex part ids and part ranges are scene data (uploaded once); per
+// call the host uploads item descriptors and 12 floats per part per item, and reads back
+// energies and 40 floats per part per item. Every dispatch is followed by a memory barrier
+// (Recorder::dispatch), which orders pose_vertices -> face_setup and vertex_grad ->
+// pose_reduce.
 #include <algorithm>
 #include <atomic>
 #include <cmath>
@@ -27,6 +38,7 @@
 
 #include "core/raster_common.hpp"
 #include "cpu/kernels.hpp"
+#include "cpu/pose_kernels.hpp"
 #include "hoifit/error.hpp"
 #include "vulkan/context.hpp"
 
@@ -98,6 +110,33 @@ class VulkanRasterizer final : public Rasterizer {
       throw bad_input("renderer: the masks take " + std::to_string(masks.size() * 4 >> 20) +
                       " MiB, more than this device binds at once (" +
                       std::to_string(range >> 20) + " MiB); use a smaller mask size");
+    // Posing data: rest vertices (3 floats each), per-vertex part ids and part ranges.
+    std::vector<abi::PoseModelDesc> pose_models;
+    std::vector<float> rest;
+    std::vector<uint32_t> vertex_part, part_ranges;
+    part_stride_ = 1;
+    for (const RasterModel& m : scene->models) {
+      abi::PoseModelDesc d{};
+      d.rest_offset = uint32_t(vertex_part.size());
+      d.part_offset = uint32_t(part_ranges.size() / 2);
+      d.part_count = m.part_count();
+      d.vertex_count = m.vertex_count;
+      uint32_t begin = 0;
+      for (uint32_t k = 0; k < m.part_count(); ++k) {
+        part_ranges.insert(part_ranges.end(), {begin, m.part_end[k]});
+        for (uint32_t v = begin; v < m.part_end[k]; ++v) {
+          vertex_part.push_back(k);
+          rest.insert(rest.end(), m.rest[v].begin(), m.rest[v].end());
+        }
+        begin = m.part_end[k];
+      }
+      pose_models.push_back(d);
+      part_stride_ = std::max(part_stride_, d.part_count);
+    }
+    pose_models_ = upload(pose_models.data(), pose_models.size() * sizeof(abi::PoseModelDesc));
+    rest_ = upload(rest.data(), rest.size() * 4);
+    vertex_part_ = upload(vertex_part.data(), vertex_part.size() * 4);
+    part_ranges_ = upload(part_ranges.data(), part_ranges.size() * 4);
     models_ = upload(models.data(), models.size() * sizeof(abi::ModelDesc));
     faces_ = upload(faces.data(), faces.size() * 4);
     adjacency_ = upload(adjacency.data(), adjacency.size() * 4);
@@ -172,6 +211,36 @@ class VulkanRasterizer final : public Rasterizer {
     return out;
   }
 
+  PosedResult render_posed(const std::vector<PosedItem>& items, const std::vector<AffineMap>& maps,
+                           const std::array<double, 4>& sum_camera,
+                           const RasterOptions& options) override {
+    inject_fault();
+    if (!scene_) throw internal_error("renderer: render_posed() before set_scene()");
+    validate_posed_call(*scene_, items, maps, sum_camera, options);
+    PosedResult out;
+    out.energy.assign(items.size(), 0.0f);
+    out.parts.assign(maps.size(), PartSums{});
+    const size_t pixels = size_t(scene_->width) * scene_->height;
+    if (options.silhouette) out.silhouette.assign(items.size() * pixels, 0.0f);
+    const std::vector<uint8_t> finite = finite_posed_items(items, maps, *scene_, true);
+    const uint32_t batch = sub_batch_size(options.silhouette, false, options.max_items_per_submission);
+    for (size_t first = 0; first < items.size(); first += batch) {
+      const uint32_t n = uint32_t(std::min<size_t>(batch, items.size() - first));
+      run_posed(items, maps, sum_camera, options, first, n, out);
+    }
+    for (size_t i = 0; i < items.size(); ++i) {
+      if (finite[i]) continue;
+      out.energy[i] = std::numeric_limits<float>::quiet_NaN();
+      const uint32_t parts = scene_->models[items[i].model].part_count();
+      for (uint32_t k = 0; k < parts; ++k) {
+        PartSums& p = out.parts[items[i].map_offset + k];
+        for (AffineMap* m : {&p.grad, &p.du, &p.dv}) m->fill(std::numeric_limits<double>::quiet_NaN());
+        p.uv.fill(std::numeric_limits<double>::quiet_NaN());
+      }
+    }
+    return out;
+  }
+
  private:
   // --- buffers -------------------------------------------------------------------------
   // The buffer is at least 16 bytes (zero-padded); only `bytes` are read from `data`.
@@ -217,6 +286,7 @@ class VulkanRasterizer final : public Rasterizer {
         hard ? 0 : uint64_t(bin_capacity_) * 24,          // slot gradients
         hard ? 0 : uint64_t(face_stride_) * 24,           // face gradients
         uint64_t(vertex_stride_) * 12 * 2,                // vertices in, gradients out
+        uint64_t(part_stride_) * 4 * (12 + abi::POSE_SUMS_FLOATS),  // posed path: maps, sums
         silhouette ? pixels * 4 : 0,                      // silhouettes
         hard ? pixels * 8 : 0,                            // hard results
     };
@@ -314,10 +384,10 @@ class VulkanRasterizer final : public Rasterizer {
 
   // The binning stages, shared by soft and hard mode. Returns false when some item's bins
   // overflowed (after growing the capacity for the redo).
-  void record_binning(const abi::RasterParams& p, uint32_t n) {
+  void record_binning(const abi::RasterParams& p, uint32_t n, const Buffer& vertices) {
     const uint32_t push = sizeof(abi::RasterParams);
     rec_->dispatch(ctx_->pipeline("face_setup", 5, push),
-                   Ranges{whole(items_), whole(models_), whole(faces_), whole(vertices_),
+                   Ranges{whole(items_), whole(models_), whole(faces_), whole(vertices),
                           whole(face_data_)},
                    &p, push, ceil_div(face_stride_, 64), n);
     rec_->timestamp("face_setup");
@@ -364,6 +434,35 @@ class VulkanRasterizer final : public Rasterizer {
     return false;
   }
 
+  // The soft stages after the upload: binning, forward (+ backward) and energies, reading the
+  // items' vertices from `vertices` and writing their gradients to `grad`.
+  void record_soft(const abi::RasterParams& p, uint32_t n, bool backward, const Buffer& vertices,
+                   const Buffer& grad) {
+    const uint32_t push = sizeof(abi::RasterParams);
+    record_binning(p, n, vertices);
+    rec_->dispatch(ctx_->pipeline("raster_soft", 8, push),
+                   Ranges{whole(items_), whole(masks_), whole(face_data_), whole(tile_info_),
+                          whole(bins_), whole(slot_grad_), whole(tile_result_),
+                          whole(silhouette_)},
+                   &p, push, tiles_x(), tiles_y(), n);
+    rec_->timestamp("raster_soft");
+    if (backward) {
+      rec_->dispatch(ctx_->pipeline("face_reduce", 8, push),
+                     Ranges{whole(items_), whole(models_), whole(face_data_), whole(tile_info_),
+                            whole(bins_), whole(slot_grad_), whole(tile_result_),
+                            whole(face_grad_)},
+                     &p, push, ceil_div(face_stride_, 64), n);
+      rec_->dispatch(ctx_->pipeline("vertex_grad", 6, push),
+                     Ranges{whole(items_), whole(models_), whole(adjacency_), whole(vertices),
+                            whole(face_grad_), whole(grad)},
+                     &p, push, ceil_div(vertex_stride_, 64), n);
+      rec_->timestamp("face_reduce+vertex_grad");
+    }
+    rec_->dispatch(ctx_->pipeline("item_energy", 3, push),
+                   Ranges{whole(items_), whole(tile_result_), whole(energy_)}, &p, push, n);
+    rec_->timestamp("item_energy");
+  }
+
   void run_soft(const std::vector<RasterItem>& items, const std::vector<float>& vertices,
                 const RasterOptions& o, size_t first, uint32_t n, RasterResult& out) {
     const bool backward = o.gradients && o.loss != LossKind::None;
@@ -378,31 +477,9 @@ class VulkanRasterizer final : public Rasterizer {
       pack(items, vertices, first, n);
       ensure_scratch(n, o.silhouette, false);
       const abi::RasterParams p = params(o, n);
-      const uint32_t push = sizeof(abi::RasterParams);
       rec_->begin();
       rec_->timestamp("start");
-      record_binning(p, n);
-      rec_->dispatch(ctx_->pipeline("raster_soft", 8, push),
-                     Ranges{whole(items_), whole(masks_), whole(face_data_), whole(tile_info_),
-                            whole(bins_), whole(slot_grad_), whole(tile_result_),
-                            whole(silhouette_)},
-                     &p, push, tiles_x(), tiles_y(), n);
-      rec_->timestamp("raster_soft");
-      if (backward) {
-        rec_->dispatch(ctx_->pipeline("face_reduce", 8, push),
-                       Ranges{whole(items_), whole(models_), whole(face_data_), whole(tile_info_),
-                              whole(bins_), whole(slot_grad_), whole(tile_result_),
-                              whole(face_grad_)},
-                       &p, push, ceil_div(face_stride_, 64), n);
-        rec_->dispatch(ctx_->pipeline("vertex_grad", 6, push),
-                       Ranges{whole(items_), whole(models_), whole(adjacency_), whole(vertices_),
-                              whole(face_grad_), whole(grad_out_)},
-                       &p, push, ceil_div(vertex_stride_, 64), n);
-        rec_->timestamp("face_reduce+vertex_grad");
-      }
-      rec_->dispatch(ctx_->pipeline("item_energy", 3, push),
-                     Ranges{whole(items_), whole(tile_result_), whole(energy_)}, &p, push, n);
-      rec_->timestamp("item_energy");
+      record_soft(p, n, backward, vertices_, grad_out_);
       rec_->submit_and_wait();
       ++out.submissions;
       if (profile_) print_timings(n);
@@ -419,6 +496,103 @@ class VulkanRasterizer final : public Rasterizer {
         float* dst = out.grad.data() + size_t(it.vertex_offset) * 3;
         const float* src = grad + size_t(i) * vertex_stride_ * 3;
         for (size_t k = 0; k < nv; ++k) dst[k] += src[k];
+      }
+      if (o.silhouette)
+        std::memcpy(out.silhouette.data() + (first + i) * pixels,
+                    silhouette_.data<float>() + size_t(i) * pixels, pixels * 4);
+    }
+  }
+
+  // The posed path's sub-batch: item descriptors and float maps at a stride of part_stride_
+  // per item (unused slots zero).
+  void pack_posed(const std::vector<PosedItem>& items, const std::vector<AffineMap>& maps,
+                  size_t first, uint32_t n) {
+    ensure(items_, uint64_t(n) * sizeof(abi::ItemDesc), Memory::Upload);
+    ensure(maps_, uint64_t(n) * part_stride_ * 48, Memory::Upload);
+    auto* desc = items_.data<abi::ItemDesc>();
+    float* packed = maps_.data<float>();
+    std::memset(packed, 0, size_t(n) * part_stride_ * 48);
+    for (uint32_t i = 0; i < n; ++i) {
+      const PosedItem& it = items[first + i];
+      abi::ItemDesc d{};
+      d.model = it.model;
+      d.mask = it.mask;
+      d.vertex_offset = i * vertex_stride_;
+      d.weight = it.weight;
+      d.K = glm::vec4(it.K[0], it.K[1], it.K[2], it.K[3]);
+      desc[i] = d;
+      const uint32_t parts = scene_->models[it.model].part_count();
+      for (uint32_t k = 0; k < parts; ++k) {
+        const AffineMap& m = maps[it.map_offset + k];
+        float* dst = packed + 12 * (size_t(i) * part_stride_ + k);
+        for (int c = 0; c < 12; ++c) dst[c] = static_cast<float>(m[c]);
+      }
+    }
+  }
+
+  void run_posed(const std::vector<PosedItem>& items, const std::vector<AffineMap>& maps,
+                 const std::array<double, 4>& sum_camera, const RasterOptions& o, size_t first,
+                 uint32_t n, PosedResult& out) {
+    const bool backward = o.gradients && o.loss != LossKind::None;
+    for (;;) {
+      // As run_soft: the capacity may have grown, split further.
+      const uint32_t fit = sub_batch_size(o.silhouette, false, o.max_items_per_submission);
+      if (fit < n) {
+        for (uint32_t s = 0; s < n; s += fit)
+          run_posed(items, maps, sum_camera, o, first + s, std::min(fit, n - s), out);
+        return;
+      }
+      pack_posed(items, maps, first, n);
+      ensure_scratch(n, o.silhouette, false);
+      ensure(posed_, uint64_t(n) * vertex_stride_ * 12, Memory::Device);
+      ensure(posed_grad_, uint64_t(n) * vertex_stride_ * 12, Memory::Device);
+      ensure(part_sums_, uint64_t(n) * part_stride_ * abi::POSE_SUMS_FLOATS * 4, Memory::Readback);
+      const abi::RasterParams p = params(o, n);
+      abi::PoseParams pp{};
+      pp.item_count = n;
+      pp.vertex_stride = vertex_stride_;
+      pp.part_stride = part_stride_;
+      pp.flags = backward ? abi::POSE_FLAG_GRADIENTS : 0u;
+      pp.camera = glm::vec4(float(sum_camera[0]), float(sum_camera[1]), float(sum_camera[2]),
+                            float(sum_camera[3]));
+      const uint32_t pose_push = sizeof(abi::PoseParams);
+      rec_->begin();
+      rec_->timestamp("start");
+      rec_->dispatch(ctx_->pipeline("pose_vertices", 6, pose_push),
+                     Ranges{whole(items_), whole(pose_models_), whole(rest_), whole(vertex_part_),
+                            whole(maps_), whole(posed_)},
+                     &pp, pose_push, ceil_div(vertex_stride_, 64), n);
+      rec_->timestamp("pose_vertices");
+      record_soft(p, n, backward, posed_, posed_grad_);
+      rec_->dispatch(ctx_->pipeline("pose_reduce", 7, pose_push),
+                     Ranges{whole(items_), whole(pose_models_), whole(part_ranges_), whole(rest_),
+                            whole(posed_), whole(posed_grad_), whole(part_sums_)},
+                     &pp, pose_push, part_stride_, n);
+      rec_->timestamp("pose_reduce");
+      rec_->submit_and_wait();
+      ++out.submissions;
+      if (profile_) print_timings(n);
+      RasterResult stats;
+      const bool fits = bins_fit(n, &stats);
+      out.bin_regrows += stats.bin_regrows;
+      if (fits) break;
+    }
+    const float* energy = energy_.data<float>();
+    const float* sums = part_sums_.data<float>();
+    const size_t pixels = size_t(scene_->width) * scene_->height;
+    for (uint32_t i = 0; i < n; ++i) {
+      const PosedItem& it = items[first + i];
+      out.energy[first + i] = energy[i];
+      const uint32_t parts = scene_->models[it.model].part_count();
+      for (uint32_t k = 0; k < parts; ++k) {
+        const float* src = sums + abi::POSE_SUMS_FLOATS * (size_t(i) * part_stride_ + k);
+        PartSums& dst = out.parts[it.map_offset + k];
+        for (int c = 0; c < 12; ++c) {
+          dst.grad[c] = src[c];
+          dst.du[c] = src[12 + c];
+          dst.dv[c] = src[24 + c];
+        }
+        dst.uv = {src[36], src[37]};
       }
       if (o.silhouette)
         std::memcpy(out.silhouette.data() + (first + i) * pixels,
@@ -443,7 +617,7 @@ class VulkanRasterizer final : public Rasterizer {
       const abi::RasterParams p = params(o, n);
       const uint32_t push = sizeof(abi::RasterParams);
       rec_->begin();
-      record_binning(p, n);
+      record_binning(p, n, vertices_);
       rec_->dispatch(ctx_->pipeline("raster_hard", 8, push),
                      Ranges{whole(items_), whole(models_), whole(faces_), whole(vertices_),
                             whole(face_data_), whole(tile_info_), whole(bins_), whole(hard_out_)},
@@ -474,16 +648,20 @@ class VulkanRasterizer final : public Rasterizer {
   std::shared_ptr<const RasterScene> scene_;
   uint32_t face_stride_ = 1;
   uint32_t vertex_stride_ = 1;
+  uint32_t part_stride_ = 1;  // most parts of a model (posed path)
   uint32_t bin_capacity_ = 4096;
   bool profile_ = false;
   bool llvmpipe_ = false;  // Mesa's CPU driver, with its loop cap
   // Scene data (device memory).
   Buffer models_, faces_, adjacency_, masks_;
+  Buffer pose_models_, rest_, vertex_part_, part_ranges_;  // posed path
   // Per call.
   Buffer items_, vertices_;
   // Scratch and results.
   Buffer face_data_, tile_info_, tile_result_, bins_, slot_grad_, face_grad_;
   Buffer seg_counts_, bin_status_, grad_out_, energy_, silhouette_, hard_out_;
+  // Posed path: maps (upload), posed vertices and their gradients (device), sums (readback).
+  Buffer maps_, posed_, posed_grad_, part_sums_;
 };
 
 }  // namespace
