@@ -114,6 +114,10 @@ target_compile_definitions(hoifit_lib PUBLIC GLM_FORCE_XYZW_ONLY GLM_ENABLE_EXPE
 # The CPU backend's inner loops: let gcc vectorise (no trapping math; exact exp kept).
 set_source_files_properties(${CMAKE_SOURCE_DIR}/src/cpu/raster_cpu.cpp PROPERTIES
   COMPILE_OPTIONS "-fno-trapping-math;-fno-math-errno;-fopenmp-simd")
+# The posed path's float posing must match the shader's bit for bit (kernels/pose_math.glsl,
+# PRECISE there): no fused multiply-adds.
+set_source_files_properties(${CMAKE_SOURCE_DIR}/src/cpu/cpu_rasterizer.cpp PROPERTIES
+  COMPILE_OPTIONS "-ffp-contract=off")
 if(HOIFIT_NATIVE)
   target_compile_options(hoifit_lib PRIVATE -march=native)
 endif()

@@ -6,6 +6,9 @@
 //   - scalar/vector types: real, real2, real3, real4, int, uint, ivec2, ivec4, bool;
 //   - literals through constructors: real(0.5), never a bare 0.5 (double in C++);
 //   - output parameters: OUT(T) name, INOUT(T) name;
+//   - PRECISE before a declaration keeps the GLSL compiler from reassociating or fusing
+//     the operations that compute it (GLSL's `precise`; nothing in C++, which does not
+//     reassociate without -ffast-math);
 //   - every function is declared KERNEL (nothing in GLSL; forced inlining in C++, so that
 //     the CPU backend's pixel loops vectorise);
 //   - only functions both sides have: dot, min, max, clamp, abs, exp, sqrt, floor, ceil.
@@ -18,4 +21,5 @@
 #define OUT(T) out T
 #define INOUT(T) inout T
 #define KERNEL
+#define PRECISE precise
 #endif

@@ -2,8 +2,8 @@
 #extension GL_GOOGLE_include_directive : require
 // Posed path, last stage: per (part, item), one workgroup: the part's reductions G, JU, JV,
 // SU, SV (kernels/pose_math.glsl) over its vertex range. Lane l adds vertices begin + l,
-// begin + l + 64, ... in order, then the 64 lane sums are added in a fixed tree: no
-// atomics, the same bits every run.
+// begin + l + 64, ... in order (with Kahan's compensation), then the 64 lane sums are added
+// in a fixed tree: no atomics, the same bits every run.
 #include "pose_shader_common.glsl"
 layout(local_size_x = 64) in;
 
@@ -28,14 +28,15 @@ void main() {
   uint end = part_ranges[2u * (m.part_offset + part) + 1u];
   bool gradients = (PP.flags & POSE_FLAG_GRADIENTS) != 0u;
   PartSums s = part_sums_zero();
+  PartSums c = part_sums_zero();  // Kahan compensation of the lane's sequential sums
   for (uint v = begin + lane; v < end; v += 64u) {
     uint r = 3u * (m.rest_offset + v);
     uint o = 3u * (it.vertex_offset + v);
     vec3 g = gradients ? vec3(vertex_grad[o], vertex_grad[o + 1u], vertex_grad[o + 2u]) : vec3(0.0);
-    part_sums_add_vertex(s, vec3(rest[r], rest[r + 1u], rest[r + 2u]),
+    part_sums_add_vertex(s, c, vec3(rest[r], rest[r + 1u], rest[r + 2u]),
                          vec3(posed[o], posed[o + 1u], posed[o + 2u]), g, PP.camera);
   }
-  partial[lane] = s;
+  partial[lane] = part_sums_finish(s, c);
   barrier();
   for (uint step = 32u; step > 0u; step >>= 1u) {
     if (lane < step) partial[lane] = part_sums_plus(partial[lane], partial[lane + step]);

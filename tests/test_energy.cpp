@@ -4,6 +4,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <memory>
 #include <random>
 
 #include "hoifit/config.hpp"
@@ -188,6 +189,24 @@ TEST(EnergyGradient, MaskTermThroughTheRendererMatchesFiniteDifferences) {
   const auto e = energy.evaluate({fx.combo}, {&fx.params}, 2, true).at(0);
   ASSERT_GT(e.terms.mask, 0.0);
   check_gradient(fx, *rasterizer, 2, 2e-4, 3e-2, false);
+}
+
+TEST(EnergyGradient, VulkanPosedPathMatchesFiniteDifferences) {
+  // The same chain on the Vulkan backend, whose posed path computes the vertices, the
+  // renderer's gradient and the per-part sums (the mask-centre term's too) in float: the
+  // float renderer's step and tolerance, every term on (empty masks, as above). (The
+  // double-precision checks above run on the CPU backend, whose posed path sums in double:
+  // float sums would put noise of ~1e-7 relative into the centre term, far above what a
+  // step of 1e-6 resolves.)
+  std::unique_ptr<Rasterizer> vulkan;
+  try {
+    vulkan = make_vulkan_rasterizer();
+  } catch (const Error& e) {
+    GTEST_SKIP() << e.what();
+  }
+  Fixture fx("refrigerator", 0, 50.0);
+  for (auto& mask : fx.problem.masks) std::fill(mask.begin(), mask.end(), 0.0f);
+  check_gradient(fx, *vulkan, 2, 2e-4, 3e-2, true);
 }
 
 TEST(EnergyTerms, SelectionEnergyIsTheReferencesFinalLoss) {

@@ -5,7 +5,9 @@
 // movable parts, and items split across submissions.
 #include <gtest/gtest.h>
 
+#include <bit>
 #include <cmath>
+#include <cstdio>
 #include <limits>
 #include <memory>
 #include <numbers>
@@ -242,18 +244,30 @@ TEST(PoseDevice, PosedPathEqualsHostPosedRenderOnBothBackends) {
     const PosedResult posed = backend->render_posed(cs.posed_items, cs.maps, kCamera, o);
     const RasterResult host = backend->render(cs.raster_items, cs.vertices, o);
     ASSERT_EQ(posed.energy.size(), cs.posed_items.size());
+    double worst_energy = 0, worst_grad = 0, worst_sum = 0;
     for (std::size_t i = 0; i < cs.posed_items.size(); ++i) {
       SCOPED_TRACE("item " + std::to_string(i) + " (" + cs.model(i).id + ")");
       ASSERT_GT(host.energy[i], 0.0f);
-      EXPECT_NEAR(posed.energy[i], host.energy[i], 1e-5 * std::abs(host.energy[i]));
-      EXPECT_LT(relative_l2(cs.pose_grad(posed, i), cs.host_pose_grad(host, i)), 1e-4);
+      const double energy = std::abs(posed.energy[i] - host.energy[i]) / std::abs(host.energy[i]);
+      EXPECT_LT(energy, 1e-5);
+      const double grad = relative_l2(cs.pose_grad(posed, i), cs.host_pose_grad(host, i));
+      EXPECT_LT(grad, 1e-4);
       // The projected sums, against the host's double-precision ones.
       std::vector<float> scratch(3 * cs.model(i).vertices.size());
       const std::array<double, 2> expected =
           pose_vertices_projected(cs.model(i), cs.poses[i], cam, scratch);
       const std::array<double, 2> got = cs.uv(posed, i);
-      for (int k = 0; k < 2; ++k) EXPECT_NEAR(got[k], expected[k], 1e-6 * std::abs(expected[k]));
+      for (int k = 0; k < 2; ++k) {
+        const double sum = std::abs(got[k] - expected[k]) / std::abs(expected[k]);
+        EXPECT_LT(sum, 1e-6);
+        worst_sum = std::max(worst_sum, sum);
+      }
+      worst_energy = std::max(worst_energy, energy);
+      worst_grad = std::max(worst_grad, grad);
     }
+    std::printf("%s: largest relative differences: energy %.2e, pose gradient (L2) %.2e, "
+                "projected sums %.2e\n",
+                backend->name().c_str(), worst_energy, worst_grad, worst_sum);
   }
 }
 

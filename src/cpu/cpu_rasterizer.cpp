@@ -1,7 +1,9 @@
 // The CPU Rasterizer: validation around SoftRasterCpu<float>, and the posed path: the
-// items' vertices posed from their maps (kernels/pose_math.glsl in double, stored as float
-// for the renderer), rendered by the same core, and reduced per part (the same kernel, in
-// double: sequential sums per part, so the sums are as precise as the host's were).
+// items' vertices posed from their maps by kernels/pose_math.glsl in float from the maps
+// rounded to float, as the Vulkan backend poses them (the same bits: both backends render
+// the same vertices), rendered by the same core, and reduced per part by the same kernel
+// in double, from the vertices posed in double (compensated sequential sums per part, as
+// precise as the host's were: the energy's finite-difference checks resolve them).
 #include <cmath>
 #include <limits>
 #include <memory>
@@ -63,10 +65,22 @@ class CpuRasterizer final : public Rasterizer {
     }
     std::vector<float> vertices(size_t(vertex_count) * 3);
     pool_.parallel_for(items.size(), [&](size_t i) {
-      for_each_vertex(items[i], maps, [&](uint32_t v, const glm::dvec3& posed, const glm::dvec3&) {
-        float* out = vertices.data() + 3 * (size_t(raster_items[i].vertex_offset) + v);
-        for (int c = 0; c < 3; ++c) out[c] = static_cast<float>(posed[c]);
-      });
+      const RasterModel& model = scene_->models[items[i].model];
+      float* out = vertices.data() + 3 * size_t(raster_items[i].vertex_offset);
+      uint32_t v = 0;
+      for (uint32_t k = 0; k < model.part_count(); ++k) {
+        const AffineMap& m = maps[items[i].map_offset + k];
+        auto row = [&](int r) {
+          return glm::vec4(float(m[4 * r]), float(m[4 * r + 1]), float(m[4 * r + 2]),
+                           float(m[4 * r + 3]));
+        };
+        const glm::vec4 row0 = row(0), row1 = row(1), row2 = row(2);
+        for (; v < model.part_end[k]; ++v) {
+          const glm::vec3 rest(model.rest[v][0], model.rest[v][1], model.rest[v][2]);
+          const glm::vec3 posed = kernels::f::pose_point(row0, row1, row2, rest);
+          for (int c = 0; c < 3; ++c) out[3 * v + c] = posed[c];
+        }
+      }
     });
     cpu::SoftOutput<float> r = core_.render(raster_items, vertices.data(), vertices.size(), options);
 
@@ -78,11 +92,12 @@ class CpuRasterizer final : public Rasterizer {
     out.parts.assign(maps.size(), PartSums{});
     const glm::dvec4 camera(sum_camera[0], sum_camera[1], sum_camera[2], sum_camera[3]);
     const bool gradients = options.gradients && options.loss != LossKind::None;
-    const std::vector<uint8_t> finite = finite_posed_items(items, maps, *scene_, false);
+    const std::vector<uint8_t> finite = finite_posed_items(items, maps, *scene_, true);
     pool_.parallel_for(items.size(), [&](size_t i) {
       const PosedItem& it = items[i];
       const RasterModel& model = scene_->models[it.model];
       std::vector<kernels::d::PartSums> sums(model.part_count(), kernels::d::part_sums_zero());
+      std::vector<kernels::d::PartSums> compensation = sums;
       uint32_t part = 0;
       for_each_vertex(it, maps, [&](uint32_t v, const glm::dvec3& posed, const glm::dvec3& rest) {
         while (v >= model.part_end[part]) ++part;
@@ -91,10 +106,11 @@ class CpuRasterizer final : public Rasterizer {
           const float* gv = r.grad.data() + 3 * (size_t(raster_items[i].vertex_offset) + v);
           g = glm::dvec3(gv[0], gv[1], gv[2]);
         }
-        kernels::d::part_sums_add_vertex(sums[part], rest, posed, g, camera);
+        kernels::d::part_sums_add_vertex(sums[part], compensation[part], rest, posed, g, camera);
       });
       for (uint32_t k = 0; k < model.part_count(); ++k)
-        out.parts[it.map_offset + k] = to_part_sums(sums[k]);
+        out.parts[it.map_offset + k] =
+            to_part_sums(kernels::d::part_sums_finish(sums[k], compensation[k]));
       if (!finite[i]) {
         out.energy[i] = std::numeric_limits<float>::quiet_NaN();
         for (uint32_t k = 0; k < model.part_count(); ++k) {
@@ -115,7 +131,7 @@ class CpuRasterizer final : public Rasterizer {
   }
 
   // Calls fn(v, posed, rest) for every vertex of the item's model in order, posed in double
-  // from the item's maps (kernels::d::pose_point).
+  // from the item's maps (kernels::d::pose_point): the reductions' vertices.
   template <class Fn>
   void for_each_vertex(const PosedItem& item, const std::vector<AffineMap>& maps, Fn&& fn) const {
     const RasterModel& model = scene_->models[item.model];

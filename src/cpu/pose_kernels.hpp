@@ -9,6 +9,7 @@
 #define OUT(T) T&
 #define INOUT(T) T&
 #define KERNEL [[gnu::always_inline]] inline
+#define PRECISE
 
 namespace hoifit::kernels {
 
@@ -39,3 +40,4 @@ static_assert(sizeof(abi::PoseModelDesc) == 16);
 #undef OUT
 #undef INOUT
 #undef KERNEL
+#undef PRECISE
