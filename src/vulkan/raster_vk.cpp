@@ -360,7 +360,9 @@ class VulkanRasterizer final : public Rasterizer {
     }
   }
 
-  void ensure_scratch(uint32_t n, bool silhouette, bool hard) {
+  // posed: the posed path, whose vertices and gradients stay on the device (posed_,
+  // posed_grad_) instead of vertices_ and grad_out_.
+  void ensure_scratch(uint32_t n, bool silhouette, bool hard, bool posed = false) {
     const uint64_t pixels = uint64_t(scene_->width) * scene_->height;
     ensure(face_data_, uint64_t(n) * face_stride_ * sizeof(abi::FaceData), Memory::Device);
     ensure(tile_info_, uint64_t(n) * tiles() * 8, Memory::Device);
@@ -371,7 +373,7 @@ class VulkanRasterizer final : public Rasterizer {
     if (!hard) {
       ensure(slot_grad_, uint64_t(n) * bin_capacity_ * 24, Memory::Device);
       ensure(face_grad_, uint64_t(n) * face_stride_ * 24, Memory::Device);
-      ensure(grad_out_, uint64_t(n) * vertex_stride_ * 12, Memory::Readback);
+      if (!posed) ensure(grad_out_, uint64_t(n) * vertex_stride_ * 12, Memory::Readback);
       ensure(energy_, uint64_t(n) * 4, Memory::Readback);
       ensure(silhouette_, silhouette ? uint64_t(n) * pixels * 4 : 16, Memory::Readback);
     } else {
@@ -543,7 +545,7 @@ class VulkanRasterizer final : public Rasterizer {
         return;
       }
       pack_posed(items, maps, first, n);
-      ensure_scratch(n, o.silhouette, false);
+      ensure_scratch(n, o.silhouette, false, true);
       ensure(posed_, uint64_t(n) * vertex_stride_ * 12, Memory::Device);
       ensure(posed_grad_, uint64_t(n) * vertex_stride_ * 12, Memory::Device);
       ensure(part_sums_, uint64_t(n) * part_stride_ * abi::POSE_SUMS_FLOATS * 4, Memory::Readback);
