@@ -1,5 +1,5 @@
 // kernels/pose_shader_common.glsl: declarations shared by the posed path's shaders (GLSL
-// only): their push constants and the part-sums layout in the sums buffer.
+// only): the kernel files they use and their push constants (PoseParams).
 #ifndef HOIFIT_POSE_SHADER_COMMON_GLSL
 #define HOIFIT_POSE_SHADER_COMMON_GLSL
 #include "prelude.glsl"
