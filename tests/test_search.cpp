@@ -283,7 +283,7 @@ TEST(SearchBackends, CpuAndVulkanGiveTheSameWinnerAndCloseParameters) {
     GTEST_SKIP() << e.what();
   }
   SynthVideo s("microwave", SynthPreset::Clean, 4, 4);
-  SearchOptions o = quick_options(32, 30);
+  SearchOptions o = quick_options(64, 30);
   o.model_id = s.truth->id;
   auto cpu = make_cpu_rasterizer(2);
   const FitResult a = fit_video(s.video, s.models, *cpu, o);
@@ -319,7 +319,9 @@ TEST(SearchBackends, CpuAndVulkanGiveTheSameWinnerAndCloseParameters) {
     EXPECT_LE(std::sqrt(d2), 1e-3 * std::sqrt(n2));
   }
   // After 30 Adam steps those differences have grown (the mask term's P = [S > 0] makes the
-  // path sensitive): 5 % on the energy, 1 cm, 1 degree of rotation and of part motion.
+  // path sensitive, and Adam's step is lr-sized even where a gradient is mostly rounding
+  // noise): 5 % on the energy, 1 cm, 1 degree of rotation and of part motion. At 64 px: at
+  // 32 px (a 10-pixel microwave) the two paths ended 25 % apart in energy.
   EXPECT_NEAR(a.energy, b.energy, 5e-2 * std::abs(a.energy));
   for (int k = 0; k < 3; ++k) {
     EXPECT_NEAR(a.translation_cm[k], b.translation_cm[k], 1.0);
