@@ -46,6 +46,19 @@ namespace hoifit {
 namespace {
 
 namespace abi = kernels::abi;
+
+// The shader's description of one item (RasterItem or PosedItem), its vertices at `offset`.
+template <class Item>
+abi::ItemDesc item_desc(const Item& it, uint32_t offset) {
+  abi::ItemDesc d{};
+  d.model = it.model;
+  d.mask = it.mask;
+  d.vertex_offset = offset;
+  d.weight = it.weight;
+  d.K = glm::vec4(it.K[0], it.K[1], it.K[2], it.K[3]);
+  return d;
+}
+
 using vk::Buffer;
 using vk::Memory;
 
@@ -348,12 +361,7 @@ class VulkanRasterizer final : public Rasterizer {
     for (uint32_t i = 0; i < n; ++i) {
       const RasterItem& it = items[first + i];
       const uint32_t nv = scene_->models[it.model].vertex_count;
-      abi::ItemDesc d{};
-      d.model = it.model;
-      d.mask = it.mask;
-      d.vertex_offset = i * vertex_stride_;
-      d.weight = it.weight;
-      d.K = glm::vec4(it.K[0], it.K[1], it.K[2], it.K[3]);
+      const abi::ItemDesc d = item_desc(it, i * vertex_stride_);
       desc[i] = d;
       std::memcpy(packed + size_t(d.vertex_offset) * 3, vertices.data() + size_t(it.vertex_offset) * 3,
                   size_t(nv) * 12);
@@ -516,12 +524,7 @@ class VulkanRasterizer final : public Rasterizer {
     std::memset(packed, 0, size_t(n) * part_stride_ * 48);
     for (uint32_t i = 0; i < n; ++i) {
       const PosedItem& it = items[first + i];
-      abi::ItemDesc d{};
-      d.model = it.model;
-      d.mask = it.mask;
-      d.vertex_offset = i * vertex_stride_;
-      d.weight = it.weight;
-      d.K = glm::vec4(it.K[0], it.K[1], it.K[2], it.K[3]);
+      const abi::ItemDesc d = item_desc(it, i * vertex_stride_);
       desc[i] = d;
       const uint32_t parts = scene_->models[it.model].part_count();
       for (uint32_t k = 0; k < parts; ++k) {
