@@ -12,6 +12,7 @@
 #include "cpu/raster_cpu.hpp"
 
 #include <algorithm>
+#include <bit>
 #include <cmath>
 #include <limits>
 
@@ -74,11 +75,46 @@ struct GeomOf<double> {
   using type = kernels::d::FaceGeom;
 };
 
+// One edge (a, b) of a face in the form the pixel loops evaluate it along a row. With
+// dx = px - a.x and dy = py - a.y (the pixel centre relative to the edge's start):
+//   t     = clamp(dx tx + dy ty, 0, 1), (tx, ty) = (b - a) / |b - a|^2 (0: zero-length edge)
+//   q - p = (t abx - dx, t aby - dy), the nearest point of the segment minus p
+//   w     = dx wx + dy wy, the edge function times the face's orientation (> 0 inside)
+// These are kernels/raster_math.glsl's segment_distance2 and strictly_inside regrouped, so
+// that a row's terms in dy are computed once per row and a pixel costs a few FMAs per edge.
+template <class R>
+struct EdgeRow {
+  R ax, ay, abx, aby, tx, ty, wx, wy;
+};
+
 template <class R>
 struct Face {
   typename GeomOf<R>::type geom;  // vertices in pixels and per-face distance constants
   glm::ivec2 rmin, rmax;
+  EdgeRow<R> edge[3];  // (v0, v1), (v1, v2), (v2, v0)
+  R inv_nx[3];         // 1 / geom.nx (0 where nx is 0), for the row spans
 };
+
+// kLanes pixels of one face on one row, from column x: lanes 0..n are in the face's run
+// (n may exceed kLanes - 1: the run goes on in the next chunk). The forward records which
+// lanes were within the blur radius (bit l of `in`), and e = exp(-d / sigma) per lane in a
+// side buffer: the backward uses both (the same decisions, no second exp).
+struct Chunk {
+  uint32_t face;
+  int y, x, n;
+  uint32_t in;
+};
+
+// Edge e at the pixel (dx, dy) (see EdgeRow); rt = dy * e.ty and rw = dy * e.wy are the row's.
+template <class R>
+[[gnu::always_inline]] inline void edge_at(const EdgeRow<R>& e, R dx, R dy, R rt, R rw, R& t,
+                                           R& qx, R& qy, R& d, R& w) {
+  t = std::min(std::max(dx * e.tx + rt, R(0)), R(1));
+  qx = t * e.abx - dx;
+  qy = t * e.aby - dy;
+  d = qx * qx + qy * qy;
+  w = dx * e.wx + rw;
+}
 
 // Scratch of one item, reused across calls.
 template <class R>
@@ -158,6 +194,7 @@ struct SoftRasterCpu<R>::Impl {
       const V3 q0 = w.projected[tri[0]], q1 = w.projected[tri[1]], q2 = w.projected[tri[2]];
       Face<R>& fc = w.faces[f];
       fc.geom = face_geom(V2(q0.x, q0.y), V2(q1.x, q1.y), V2(q2.x, q2.y));
+      edge_rows(fc);
       if (!w.finite) {
         fc.rmin = glm::ivec2(0);
         fc.rmax = glm::ivec2(-1);
@@ -194,20 +231,61 @@ struct SoftRasterCpu<R>::Impl {
     w.tile_within.assign(tiles, 0);
   }
 
-  // The columns of row py (pixel centre) whose centres can be within the blur radius of
-  // the face, within [xa, xb] (kernels: row_span); lo > hi when none.
-  std::pair<int, int> span_in(const Face<R>& fc, R py, int xa, int xb) const {
-    const auto span = row_span(fc.geom, py, blur_pixels);
-    const R lo = std::ceil(std::clamp(span.x - R(0.5), R(xa), R(xb + 1)));
-    const R hi = std::floor(std::clamp(span.y - R(0.5), R(xa - 1), R(xb)));
-    return {int(lo), int(hi)};
+  // The face's EdgeRow constants and span reciprocals, from its geometry.
+  static void edge_rows(Face<R>& fc) {
+    const auto& g = fc.geom;
+    const V2 v[3] = {V2(g.v0), V2(g.v1), V2(g.v2)};
+    const R inv_len2[3] = {g.inv_len2.x, g.inv_len2.y, g.inv_len2.z};
+    const R nx[3] = {g.nx.x, g.nx.y, g.nx.z};
+    for (int k = 0; k < 3; ++k) {
+      const V2 a = v[k], ab = v[(k + 1) % 3] - a;
+      EdgeRow<R>& e = fc.edge[k];
+      e.ax = a.x;
+      e.ay = a.y;
+      e.abx = ab.x;
+      e.aby = ab.y;
+      e.tx = ab.x * inv_len2[k];
+      e.ty = ab.y * inv_len2[k];
+      e.wx = ab.y * g.orient;
+      e.wy = -ab.x * g.orient;
+      fc.inv_nx[k] = nx[k] != R(0) ? R(1) / nx[k] : R(0);
+    }
   }
 
-  // Stage B for one band. A face's run of pixels on a row (span_in) is processed kLanes
-  // pixels at a time; the loops over the lanes are branch-free (selects instead), so that
-  // gcc turns them into SIMD. A lane beyond the run, or a pixel beyond the blur radius, is
-  // masked out of the product (the same distance test as a scalar loop's `continue`). The
-  // band's rows have kLanes pixels of slack past the width, computed and never read.
+  // The columns of row py (pixel centre) whose centres can be within the blur radius of
+  // the face, within [xa, xb]; lo > hi when none. kernels' row_span with its divisions by
+  // nx as products with 1/nx: the span only culls (the exact distance test decides), and
+  // blur_pixels' margin (0.02 px) covers the extra rounding.
+  std::pair<int, int> span_in(const Face<R>& fc, R py, int xa, int xb) const {
+    const auto& g = fc.geom;
+    const R nx[3] = {g.nx.x, g.nx.y, g.nx.z};
+    const R rest[3] = {g.ny.x * py + g.c.x, g.ny.y * py + g.c.y, g.ny.z * py + g.c.z};
+    R lo = R(-3.0e38), hi = R(3.0e38);
+    for (int k = 0; k < 3; ++k) {
+      if (nx[k] > R(0)) hi = std::min(hi, (blur_pixels - rest[k]) * fc.inv_nx[k]);
+      else if (nx[k] < R(0)) lo = std::max(lo, (blur_pixels - rest[k]) * fc.inv_nx[k]);
+      else if (rest[k] > blur_pixels) hi = lo - R(1);  // the whole row is beyond the line
+    }
+    const R l = std::ceil(std::clamp(lo - R(0.5), R(xa), R(xb + 1)));
+    const R h = std::floor(std::clamp(hi - R(0.5), R(xa - 1), R(xb)));
+    return {int(l), int(h)};
+  }
+
+  // Stage B for one band, in three passes over the band's faces in index order:
+  //  1. the chunks: each face's run of pixels on each of its rows (span_in), cut into
+  //     chunks of kLanes pixels (a flat list: the pixel loops below then run without
+  //     data-dependent branches, which on this workload mispredicted about once a row);
+  //  2. forward, per chunk: the signed distances, and with z = d / sigma,
+  //     1 - D = 1 / (1 + exp(-z)), so the product T of the faces' 1 - D is 1 / U with
+  //     U = prod (1 + exp(-z)): the band accumulates U (an exp, an add and a multiply per
+  //     pair, no division) and takes T = 1 / U per pixel; where a face covers the pixel
+  //     deeply, exp overflows to inf and T = 0, as it should. Then the per-pixel loss;
+  //  3. backward, per face over its chunks: d/d(p0, p1, p2) from the forward's decisions
+  //     and exp values, the nearest edge recomputed.
+  // The loops over the lanes are branch-free (selects instead), so that gcc turns them into
+  // SIMD. A lane beyond the run, or a pixel beyond the blur radius, is masked out (the same
+  // distance test as a scalar loop's `continue`). The band's rows have kLanes pixels of
+  // slack past the width, computed and never read.
   void raster_band(const RasterItem& it, Work<R>& w, int band, const RasterOptions& o,
                    uint32_t loss, float* silhouette) {
     const int width = int(scene->width);
@@ -215,58 +293,97 @@ struct SoftRasterCpu<R>::Impl {
     const int y1 = std::min(y0 + kBand, int(scene->height)) - 1;
     const int stride = (width + kLanes - 1) / kLanes * kLanes + kLanes;
     const R inv_sigma = R(1) / R(o.sigma);
+    const R neg_inv_sigma = -inv_sigma;
     const R nscale = ndc_scale2, radius2 = blur2;
-    thread_local std::vector<R> t_buf, g_buf;
+    // A lane whose distance is this close to the blur radius (relatively) is decided by the
+    // kernels' own signed_distance2, as the Vulkan backend computes it: the row form below
+    // rounds differently, and a pair on the other side of the cut changes S by ~1e-4.
+    const R near = radius2 * R(1e-3);
+    thread_local std::vector<R> t_buf, g_buf, e_buf;
+    thread_local std::vector<Chunk> chunks;
+    thread_local std::vector<uint32_t> chunk_start;
     t_buf.assign(size_t(kBand) * stride, R(1));
     g_buf.assign(size_t(kBand) * stride, R(0));
-    R* T = t_buf.data();
+    R* T = t_buf.data();  // U during the forward, then T
     R* g = g_buf.data();
-    alignas(64) R lane_x[kLanes];
-    for (int l = 0; l < kLanes; ++l) lane_x[l] = R(l) + R(0.5);
+    alignas(64) R lane[kLanes];
+    for (int l = 0; l < kLanes; ++l) lane[l] = R(l);
     const uint32_t b0 = w.tile_start[band], b1 = w.tile_start[band + 1];
+
+    // 1. The chunks, grouped by face (slot) in bin order.
+    chunks.clear();
+    chunk_start.resize(size_t(b1 - b0) + 1);
     uint64_t pairs = 0;
-    uint64_t within = 0;  // pairs within the blur radius
     for (uint32_t s = b0; s < b1; ++s) {
-      const Face<R>& fc = w.faces[w.bin[s]];
+      chunk_start[s - b0] = uint32_t(chunks.size());
+      const uint32_t f = w.bin[s];
+      const Face<R>& fc = w.faces[f];
       const int xa = fc.rmin.x, xb = fc.rmax.x;
       const int ya = std::max(y0, fc.rmin.y), yb = std::min(y1, fc.rmax.y);
       if (xa > xb || ya > yb) continue;
       pairs += uint64_t(xb - xa + 1) * (yb - ya + 1);
-      const auto geom = fc.geom;
       for (int y = ya; y <= yb; ++y) {
-        const R py = R(y) + R(0.5);
-        const auto [sa, sb] = span_in(fc, py, xa, xb);
-        for (int x = sa; x <= sb; x += kLanes) {
-          R* row = T + (y - y0) * stride + x;
-          const R fx = R(x);
-          const int n = sb - x;  // lanes 0..n are in the run
-          int count = 0;
-          for (int l = 0; l < kLanes; ++l) {
-            const R d = signed_distance2(V2(fx + lane_x[l], py), geom) * nscale;
-            R D, Dc;
-            soft_probability(d, inv_sigma, D, Dc);
-            const bool in = l <= n && !(d > radius2);
-            row[l] = in ? row[l] * Dc : row[l];
-            count += in ? 1 : 0;
-          }
-          within += uint64_t(count);
+        const auto [sa, sb] = span_in(fc, R(y) + R(0.5), xa, xb);
+        for (int x = sa; x <= sb; x += kLanes) chunks.push_back({f, y, x, sb - x, 0});
+      }
+    }
+    chunk_start[b1 - b0] = uint32_t(chunks.size());
+    e_buf.resize(chunks.size() * kLanes);
+
+    // 2. Forward.
+    uint64_t within = 0;  // pairs within the blur radius
+    for (size_t c = 0; c < chunks.size(); ++c) {
+      Chunk& ch = chunks[c];
+      const Face<R>& fc = w.faces[ch.face];
+      const R py = R(ch.y) + R(0.5), px = R(ch.x) + R(0.5);
+      R* u = T + (ch.y - y0) * stride + ch.x;
+      R* ec = e_buf.data() + c * kLanes;
+      alignas(64) R d[kLanes];
+      int any_near = 0;
+      {
+        const EdgeRow<R>&e0 = fc.edge[0], &e1 = fc.edge[1], &e2 = fc.edge[2];
+        const R dy0 = py - e0.ay, dy1 = py - e1.ay, dy2 = py - e2.ay;
+        const R rt0 = dy0 * e0.ty, rt1 = dy1 * e1.ty, rt2 = dy2 * e2.ty;
+        const R rw0 = dy0 * e0.wy, rw1 = dy1 * e1.wy, rw2 = dy2 * e2.wy;
+        const R bx0 = px - e0.ax, bx1 = px - e1.ax, bx2 = px - e2.ax;
+        for (int l = 0; l < kLanes; ++l) {
+          R t, qx, qy, d0, d1, d2, w0, w1, w2;
+          edge_at(e0, bx0 + lane[l], dy0, rt0, rw0, t, qx, qy, d0, w0);
+          edge_at(e1, bx1 + lane[l], dy1, rt1, rw1, t, qx, qy, d1, w1);
+          edge_at(e2, bx2 + lane[l], dy2, rt2, rw2, t, qx, qy, d2, w2);
+          const R dist = std::min(d0, std::min(d1, d2));
+          const bool inside = (w0 > R(0)) & (w1 > R(0)) & (w2 > R(0));
+          d[l] = (inside ? -dist : dist) * nscale;
+          any_near |= std::abs(d[l] - radius2) <= near ? 1 : 0;
         }
       }
+      if (any_near)  // rare: a lane at the cut
+        for (int l = 0; l < kLanes; ++l)
+          d[l] = signed_distance2(V2(px + lane[l], py), fc.geom) * nscale;
+      uint32_t in_bits = 0;
+      for (int l = 0; l < kLanes; ++l) {
+        const R e = kernels::detail::exp(d[l] * neg_inv_sigma);
+        const bool in = (l <= ch.n) & !(d[l] > radius2);
+        u[l] = in ? u[l] * (R(1) + e) : u[l];
+        ec[l] = e;
+        in_bits |= in ? uint32_t(1) << l : 0u;
+      }
+      ch.in = in_bits;
+      within += uint64_t(std::popcount(in_bits));
     }
     const float* mask = loss != kernels::abi::LOSS_NONE ? scene->masks[it.mask].data() : nullptr;
     const R scale = R(it.weight) / (R(scene->width) * R(scene->height));
     R energy = 0;
-    bool row_active[kBand] = {};
     for (int y = y0; y <= y1; ++y) {
-      const R* trow = T + (y - y0) * stride;
+      R* trow = T + (y - y0) * stride;
       R* grow = g + (y - y0) * stride;
+      for (int x = 0; x < width; ++x) trow[x] = R(1) / trow[x];
       for (int x = 0; x < width; ++x) {
         const R S = R(1) - trow[x];
         if (mask) {
           R dloss;
           energy += pixel_loss(S, R(mask[size_t(y) * width + x]), loss, dloss);
           grow[x] = dloss * scale * trow[x];
-          row_active[y - y0] |= grow[x] != R(0);
         }
         if (silhouette) silhouette[size_t(y) * width + x] = float(S);
       }
@@ -275,42 +392,61 @@ struct SoftRasterCpu<R>::Impl {
     w.tile_pairs[band] = pairs;
     w.tile_within[band] = within;
     if (!o.gradients || !mask) return;
+
+    // 3. Backward.
+    alignas(64) uint32_t lane_bit[kLanes];
+    for (int l = 0; l < kLanes; ++l) lane_bit[l] = uint32_t(1) << l;
     for (uint32_t s = b0; s < b1; ++s) {
       const Face<R>& fc = w.faces[w.bin[s]];
       // Per-lane partial sums of d/d(p0, p1, p2), summed over the lanes in order at the end.
       alignas(64) R acc[6][kLanes] = {};
-      const int xa = fc.rmin.x, xb = fc.rmax.x;
-      const int ya = std::max(y0, fc.rmin.y), yb = std::min(y1, fc.rmax.y);
-      const auto geom = fc.geom;
-      if (xa <= xb)
-        for (int y = ya; y <= yb; ++y) {
-          if (!row_active[y - y0]) continue;  // no pixel of the row has a gradient
-          const R py = R(y) + R(0.5);
-          const auto [sa, sb] = span_in(fc, py, xa, xb);
-          for (int x = sa; x <= sb; x += kLanes) {
-            const R* grow = g + (y - y0) * stride + x;
-            const R fx = R(x);
-            const int n = sb - x;
-            for (int l = 0; l < kLanes; ++l) {
-              const V2 p(fx + lane_x[l], py);
-              const auto hit = nearest_edge(p, geom);
-              const R d = signed_distance2(hit) * nscale;
-              R D, Dc;
-              soft_probability(d, inv_sigma, D, Dc);
-              // dS/dd = -D T / sigma; grow holds dE/dS * T.
-              const bool in = l <= n && !(d > radius2);
-              const R up = in ? -grow[l] * D * inv_sigma * nscale : R(0);
-              V2 g0(0), g1(0), g2(0);
-              signed_distance2_grad(hit, up, g0, g1, g2);
-              acc[0][l] += g0.x;
-              acc[1][l] += g0.y;
-              acc[2][l] += g1.x;
-              acc[3][l] += g1.y;
-              acc[4][l] += g2.x;
-              acc[5][l] += g2.y;
-            }
-          }
+      const EdgeRow<R>&e0 = fc.edge[0], &e1 = fc.edge[1], &e2 = fc.edge[2];
+      for (uint32_t c = chunk_start[s - b0]; c < chunk_start[s - b0 + 1]; ++c) {
+        const Chunk& ch = chunks[c];
+        const R* grow = g + (ch.y - y0) * stride + ch.x;
+        const R* ec = e_buf.data() + size_t(c) * kLanes;
+        const R py = R(ch.y) + R(0.5), px = R(ch.x) + R(0.5);
+        const R dy0 = py - e0.ay, dy1 = py - e1.ay, dy2 = py - e2.ay;
+        const R rt0 = dy0 * e0.ty, rt1 = dy1 * e1.ty, rt2 = dy2 * e2.ty;
+        const R rw0 = dy0 * e0.wy, rw1 = dy1 * e1.wy, rw2 = dy2 * e2.wy;
+        const R bx0 = px - e0.ax, bx1 = px - e1.ax, bx2 = px - e2.ax;
+        const uint32_t in_bits = ch.in;
+        for (int l = 0; l < kLanes; ++l) {
+          R t0, t1, t2, qx0, qx1, qx2, qy0, qy1, qy2, d0, d1, d2, w0, w1, w2;
+          edge_at(e0, bx0 + lane[l], dy0, rt0, rw0, t0, qx0, qy0, d0, w0);
+          edge_at(e1, bx1 + lane[l], dy1, rt1, rw1, t1, qx1, qy1, d1, w1);
+          edge_at(e2, bx2 + lane[l], dy2, rt2, rw2, t2, qx2, qy2, d2, w2);
+          // The nearest edge, ties to the lower number (kernels' nearest_edge).
+          const bool c1 = d1 < d0;
+          const R d01 = c1 ? d1 : d0;
+          const bool c2 = d2 < d01;
+          const bool inside = (w0 > R(0)) & (w1 > R(0)) & (w2 > R(0));
+          // D = 1 - 1 / (1 + e), e = exp(-z) from the forward; as e / (1 + e) where D is
+          // small (no cancellation), and 1 for e = inf.
+          const R e = ec[l];
+          const R r = R(1) / (R(1) + e);
+          const R D = e > R(1) ? R(1) - r : e * r;
+          // dS/dd = -D T / sigma; grow holds dE/dS * T. Then kernels'
+          // signed_distance2_grad: r = 2 (q - p) * upstream (sign flipped inside), to the
+          // nearest edge's endpoints with weights 1 - t and t.
+          const bool in = (in_bits & lane_bit[l]) != 0;
+          const R up = in ? -grow[l] * D * inv_sigma * nscale : R(0);
+          const R sgn = R(2) * (inside ? -up : up);
+          const R t = c2 ? t2 : (c1 ? t1 : t0);
+          const R rx = (c2 ? qx2 : (c1 ? qx1 : qx0)) * sgn;
+          const R ry = (c2 ? qy2 : (c1 ? qy1 : qy0)) * sgn;
+          const R ta = R(1) - t;
+          const R k0 = c2 ? t : (c1 ? R(0) : ta);
+          const R k1 = c2 ? R(0) : (c1 ? ta : t);
+          const R k2 = c2 ? ta : (c1 ? t : R(0));
+          acc[0][l] += rx * k0;
+          acc[1][l] += ry * k0;
+          acc[2][l] += rx * k1;
+          acc[3][l] += ry * k1;
+          acc[4][l] += rx * k2;
+          acc[5][l] += ry * k2;
         }
+      }
       R* out = &w.slot_grad[size_t(s) * 6];
       for (int c = 0; c < 6; ++c) {
         R sum = 0;
