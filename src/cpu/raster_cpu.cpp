@@ -12,7 +12,6 @@
 #include "cpu/raster_cpu.hpp"
 
 #include <algorithm>
-#include <bit>
 #include <cmath>
 #include <limits>
 
@@ -54,6 +53,7 @@ namespace {
 // floats; gcc vectorises the loops over them).
 constexpr int kBand = 16;
 constexpr int kLanes = 16;
+static_assert(kBand <= 16, "a face's rows in a band are one SIMD pass (spans_in)");
 
 uint32_t loss_code(LossKind loss) {
   switch (loss) {
@@ -96,13 +96,10 @@ struct Face {
 };
 
 // kLanes pixels of one face on one row, from column x: lanes 0..n are in the face's run
-// (n may exceed kLanes - 1: the run goes on in the next chunk). The forward records which
-// lanes were within the blur radius (bit l of `in`), and e = exp(-d / sigma) per lane in a
-// side buffer: the backward uses both (the same decisions, no second exp).
+// (n may exceed kLanes - 1: the run goes on in the next chunk).
 struct Chunk {
   uint32_t face;
   int y, x, n;
-  uint32_t in;
 };
 
 // Edge e at the pixel (dx, dy) (see EdgeRow); rt = dy * e.ty and rw = dy * e.wy are the row's.
@@ -252,27 +249,37 @@ struct SoftRasterCpu<R>::Impl {
     }
   }
 
-  // The columns of row py (pixel centre) whose centres can be within the blur radius of
-  // the face, within [xa, xb]; lo > hi when none. kernels' row_span with its divisions by
-  // nx as products with 1/nx: the span only culls (the exact distance test decides), and
-  // blur_pixels' margin (0.02 px) covers the extra rounding.
-  std::pair<int, int> span_in(const Face<R>& fc, R py, int xa, int xb) const {
+  // The columns of rows ya .. ya + kBand - 1 (pixel centres) whose centres can be within the
+  // blur radius of the face, within [xa, xb]: [sa[k], sb[k]] for row ya + k, sa > sb when
+  // none. kernels' row_span, for a band's rows at once (a SIMD lane per row), with its
+  // divisions by nx as products with 1/nx: the span only culls (the exact distance test
+  // decides), and blur_pixels' margin (0.02 px) covers the extra rounding.
+  void spans_in(const Face<R>& fc, int ya, int xa, int xb, int* sa, int* sb) const {
     const auto& g = fc.geom;
-    const R nx[3] = {g.nx.x, g.nx.y, g.nx.z};
-    const R rest[3] = {g.ny.x * py + g.c.x, g.ny.y * py + g.c.y, g.ny.z * py + g.c.z};
-    R lo = R(-3.0e38), hi = R(3.0e38);
-    for (int k = 0; k < 3; ++k) {
-      if (nx[k] > R(0)) hi = std::min(hi, (blur_pixels - rest[k]) * fc.inv_nx[k]);
-      else if (nx[k] < R(0)) lo = std::max(lo, (blur_pixels - rest[k]) * fc.inv_nx[k]);
-      else if (rest[k] > blur_pixels) hi = lo - R(1);  // the whole row is beyond the line
+    const R nx[3] = {g.nx.x, g.nx.y, g.nx.z}, ny[3] = {g.ny.x, g.ny.y, g.ny.z};
+    const R c[3] = {g.c.x, g.c.y, g.c.z};
+    const R r = blur_pixels, big = R(3.0e38);
+    for (int k = 0; k < kBand; ++k) {
+      const R py = R(ya + k) + R(0.5);
+      // Selects rather than branches (the signs of nx vary from face to face).
+      R lo = -big, hi = big;
+      bool beyond = false;  // the whole row is beyond a line with nx = 0
+      for (int e = 0; e < 3; ++e) {
+        const R rest = ny[e] * py + c[e];
+        const R bound = (r - rest) * fc.inv_nx[e];
+        hi = std::min(hi, nx[e] > R(0) ? bound : big);
+        lo = std::max(lo, nx[e] < R(0) ? bound : -big);
+        beyond |= (nx[e] == R(0)) & (rest > r);
+      }
+      const R l = std::ceil(std::min(std::max(lo - R(0.5), R(xa)), R(xb + 1)));
+      const R h = std::floor(std::min(std::max(hi - R(0.5), R(xa - 1)), R(xb)));
+      sa[k] = int(l);
+      sb[k] = beyond ? int(l) - 1 : int(h);
     }
-    const R l = std::ceil(std::clamp(lo - R(0.5), R(xa), R(xb + 1)));
-    const R h = std::floor(std::clamp(hi - R(0.5), R(xa - 1), R(xb)));
-    return {int(l), int(h)};
   }
 
   // Stage B for one band, in three passes over the band's faces in index order:
-  //  1. the chunks: each face's run of pixels on each of its rows (span_in), cut into
+  //  1. the chunks: each face's run of pixels on each of its rows (spans_in), cut into
   //     chunks of kLanes pixels (a flat list: the pixel loops below then run without
   //     data-dependent branches, which on this workload mispredicted about once a row);
   //  2. forward, per chunk: the signed distances, and with z = d / sigma,
@@ -322,18 +329,21 @@ struct SoftRasterCpu<R>::Impl {
       const int ya = std::max(y0, fc.rmin.y), yb = std::min(y1, fc.rmax.y);
       if (xa > xb || ya > yb) continue;
       pairs += uint64_t(xb - xa + 1) * (yb - ya + 1);
-      for (int y = ya; y <= yb; ++y) {
-        const auto [sa, sb] = span_in(fc, R(y) + R(0.5), xa, xb);
-        for (int x = sa; x <= sb; x += kLanes) chunks.push_back({f, y, x, sb - x, 0});
-      }
+      alignas(64) int sa[kBand], sb[kBand];
+      spans_in(fc, ya, xa, xb, sa, sb);
+      for (int y = ya; y <= yb; ++y)
+        for (int x = sa[y - ya]; x <= sb[y - ya]; x += kLanes)
+          chunks.push_back({f, y, x, sb[y - ya] - x});
     }
     chunk_start[b1 - b0] = uint32_t(chunks.size());
     e_buf.resize(chunks.size() * kLanes);
 
-    // 2. Forward.
-    uint64_t within = 0;  // pairs within the blur radius
+    // 2. Forward. Per lane, the side buffer keeps e = exp(-z) for the backward, or -1 where
+    // the lane is out (beyond the run or the blur radius): the backward takes the same
+    // decisions and needs no second exp.
+    alignas(64) int32_t within_lane[kLanes] = {};  // pairs within the blur radius, per lane
     for (size_t c = 0; c < chunks.size(); ++c) {
-      Chunk& ch = chunks[c];
+      const Chunk& ch = chunks[c];
       const Face<R>& fc = w.faces[ch.face];
       const R py = R(ch.y) + R(0.5), px = R(ch.x) + R(0.5);
       R* u = T + (ch.y - y0) * stride + ch.x;
@@ -357,20 +367,19 @@ struct SoftRasterCpu<R>::Impl {
           any_near |= std::abs(d[l] - radius2) <= near ? 1 : 0;
         }
       }
-      if (any_near)  // rare: a lane at the cut
+      if (any_near)  // rare
         for (int l = 0; l < kLanes; ++l)
           d[l] = signed_distance2(V2(px + lane[l], py), fc.geom) * nscale;
-      uint32_t in_bits = 0;
       for (int l = 0; l < kLanes; ++l) {
         const R e = kernels::detail::exp(d[l] * neg_inv_sigma);
         const bool in = (l <= ch.n) & !(d[l] > radius2);
         u[l] = in ? u[l] * (R(1) + e) : u[l];
-        ec[l] = e;
-        in_bits |= in ? uint32_t(1) << l : 0u;
+        ec[l] = in ? e : R(-1);
+        within_lane[l] += int32_t(in);
       }
-      ch.in = in_bits;
-      within += uint64_t(std::popcount(in_bits));
     }
+    uint64_t within = 0;
+    for (int l = 0; l < kLanes; ++l) within += uint64_t(within_lane[l]);
     const float* mask = loss != kernels::abi::LOSS_NONE ? scene->masks[it.mask].data() : nullptr;
     const R scale = R(it.weight) / (R(scene->width) * R(scene->height));
     R energy = 0;
@@ -394,8 +403,6 @@ struct SoftRasterCpu<R>::Impl {
     if (!o.gradients || !mask) return;
 
     // 3. Backward.
-    alignas(64) uint32_t lane_bit[kLanes];
-    for (int l = 0; l < kLanes; ++l) lane_bit[l] = uint32_t(1) << l;
     for (uint32_t s = b0; s < b1; ++s) {
       const Face<R>& fc = w.faces[w.bin[s]];
       // Per-lane partial sums of d/d(p0, p1, p2), summed over the lanes in order at the end.
@@ -410,7 +417,6 @@ struct SoftRasterCpu<R>::Impl {
         const R rt0 = dy0 * e0.ty, rt1 = dy1 * e1.ty, rt2 = dy2 * e2.ty;
         const R rw0 = dy0 * e0.wy, rw1 = dy1 * e1.wy, rw2 = dy2 * e2.wy;
         const R bx0 = px - e0.ax, bx1 = px - e1.ax, bx2 = px - e2.ax;
-        const uint32_t in_bits = ch.in;
         for (int l = 0; l < kLanes; ++l) {
           R t0, t1, t2, qx0, qx1, qx2, qy0, qy1, qy2, d0, d1, d2, w0, w1, w2;
           edge_at(e0, bx0 + lane[l], dy0, rt0, rw0, t0, qx0, qy0, d0, w0);
@@ -423,13 +429,13 @@ struct SoftRasterCpu<R>::Impl {
           const bool inside = (w0 > R(0)) & (w1 > R(0)) & (w2 > R(0));
           // D = 1 - 1 / (1 + e), e = exp(-z) from the forward; as e / (1 + e) where D is
           // small (no cancellation), and 1 for e = inf.
-          const R e = ec[l];
+          const bool in = ec[l] >= R(0);
+          const R e = in ? ec[l] : R(0);
           const R r = R(1) / (R(1) + e);
           const R D = e > R(1) ? R(1) - r : e * r;
           // dS/dd = -D T / sigma; grow holds dE/dS * T. Then kernels'
           // signed_distance2_grad: r = 2 (q - p) * upstream (sign flipped inside), to the
           // nearest edge's endpoints with weights 1 - t and t.
-          const bool in = (in_bits & lane_bit[l]) != 0;
           const R up = in ? -grow[l] * D * inv_sigma * nscale : R(0);
           const R sgn = R(2) * (inside ? -up : up);
           const R t = c2 ? t2 : (c1 ? t1 : t0);
