@@ -4,8 +4,9 @@
 //      bands of kBand rows across the whole width (the Vulkan backend's are TILE x TILE):
 //      a face's pixels on a row are then one run, processed kLanes pixels at a time from
 //      where the face starts on that row, instead of being cut at tile columns;
-//   B. per (item, band): forward product over the band's faces, per-pixel loss, then the
-//      backward per face over the band's pixels, written to the face's slot;
+//   B. per (item, band): the band's chunks (each face's run of pixels on each row, in
+//      pieces of kLanes), the forward product over them in face order, per-pixel loss, then
+//      the backward per face over its chunks, written to the face's slot (raster_band);
 //   C. per item: per-face sums over slots, per-vertex gather over the vertex's corners in
 //      face order, chain rule through the projection, energy as a sum over tiles in order.
 // Every output has one writer and a fixed summation order: results are deterministic.
@@ -29,7 +30,6 @@ using kernels::d::perspective_depth;
 using kernels::d::pixel_loss;
 using kernels::d::project_point;
 using kernels::d::projection_grad;
-using kernels::d::row_span;
 using kernels::d::signed_distance2;
 using kernels::d::signed_distance2_grad;
 using kernels::d::soft_probability;
@@ -42,7 +42,6 @@ using kernels::f::perspective_depth;
 using kernels::f::pixel_loss;
 using kernels::f::project_point;
 using kernels::f::projection_grad;
-using kernels::f::row_span;
 using kernels::f::signed_distance2;
 using kernels::f::signed_distance2_grad;
 using kernels::f::soft_probability;
