@@ -13,8 +13,10 @@
 #include "cpu/raster_cpu.hpp"
 
 #include <algorithm>
+#include <bit>
 #include <cmath>
 #include <limits>
+#include <type_traits>
 
 #include "cpu/kernels.hpp"
 
@@ -101,11 +103,23 @@ struct Chunk {
   int y, x, n;
 };
 
+// clamp(x, 0, 1) for the pixel loops, on the bit pattern: a negative x (sign bit set) becomes
+// +0, and non-negative floats order as their bits do, so min with 1 is an integer min.
+// std::min/max with NaN semantics compile to compares and selects, which gcc merges with
+// the products that use t into longer select chains; these are three integer operations.
+template <class R>
+[[gnu::always_inline]] inline R clamp01(R x) {
+  using I = std::conditional_t<sizeof(R) == 4, int32_t, int64_t>;
+  I b = std::bit_cast<I>(x);
+  b &= ~(b >> (sizeof(I) * 8 - 1));
+  return std::bit_cast<R>(std::min(b, std::bit_cast<I>(R(1))));
+}
+
 // Edge e at the pixel (dx, dy) (see EdgeRow); rt = dy * e.ty and rw = dy * e.wy are the row's.
 template <class R>
 [[gnu::always_inline]] inline void edge_at(const EdgeRow<R>& e, R dx, R dy, R rt, R rw, R& t,
                                            R& qx, R& qy, R& d, R& w) {
-  t = std::min(std::max(dx * e.tx + rt, R(0)), R(1));
+  t = clamp01(dx * e.tx + rt);
   qx = t * e.abx - dx;
   qy = t * e.aby - dy;
   d = qx * qx + qy * qy;
