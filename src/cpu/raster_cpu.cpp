@@ -79,10 +79,14 @@ struct GeomOf<double> {
 // One edge (a, b) of a face in the form the pixel loops evaluate it along a row. With
 // dx = px - a.x and dy = py - a.y (the pixel centre relative to the edge's start):
 //   t     = clamp(dx tx + dy ty, 0, 1), (tx, ty) = (b - a) / |b - a|^2 (0: zero-length edge)
-//   q - p = (t abx - dx, t aby - dy), the nearest point of the segment minus p
+//   q - p = (a.x + t abx - px, a.y + t aby - py), the nearest point of the segment minus p
 //   w     = dx wx + dy wy, the edge function times the face's orientation (> 0 inside)
 // These are kernels/raster_math.glsl's segment_distance2 and strictly_inside regrouped, so
 // that a row's terms in dy are computed once per row and a pixel costs a few FMAs per edge.
+// q - p is computed in the kernels' form (a + t (b - a)) - p rather than as t abx - dx (one
+// operation fewer), which rounds differently from the Vulkan backend: an optimiser's steps
+// amplify that (SearchBackends' 30-step search drifted 1.2 degrees of part motion from
+// Vulkan's with t abx - dx, 0.003 with this form).
 template <class R>
 struct EdgeRow {
   R ax, ay, abx, aby, tx, ty, wx, wy;
@@ -115,13 +119,14 @@ template <class R>
   return std::bit_cast<R>(std::min(b, std::bit_cast<I>(R(1))));
 }
 
-// Edge e at the pixel (dx, dy) (see EdgeRow); rt = dy * e.ty and rw = dy * e.wy are the row's.
+// Edge e at the pixel centre (px, py), dx = px - e.ax (see EdgeRow); rt = (py - e.ay) * e.ty
+// and rw = (py - e.ay) * e.wy are the row's.
 template <class R>
-[[gnu::always_inline]] inline void edge_at(const EdgeRow<R>& e, R dx, R dy, R rt, R rw, R& t,
-                                           R& qx, R& qy, R& d, R& w) {
+[[gnu::always_inline]] inline void edge_at(const EdgeRow<R>& e, R px, R py, R dx, R rt, R rw,
+                                           R& t, R& qx, R& qy, R& d, R& w) {
   t = clamp01(dx * e.tx + rt);
-  qx = t * e.abx - dx;
-  qy = t * e.aby - dy;
+  qx = (e.ax + t * e.abx) - px;
+  qy = (e.ay + t * e.aby) - py;
   d = qx * qx + qy * qy;
   w = dx * e.wx + rw;
 }
@@ -371,9 +376,10 @@ struct SoftRasterCpu<R>::Impl {
         const R bx0 = px - e0.ax, bx1 = px - e1.ax, bx2 = px - e2.ax;
         for (int l = 0; l < kLanes; ++l) {
           R t, qx, qy, d0, d1, d2, w0, w1, w2;
-          edge_at(e0, bx0 + lane[l], dy0, rt0, rw0, t, qx, qy, d0, w0);
-          edge_at(e1, bx1 + lane[l], dy1, rt1, rw1, t, qx, qy, d1, w1);
-          edge_at(e2, bx2 + lane[l], dy2, rt2, rw2, t, qx, qy, d2, w2);
+          const R pxl = px + lane[l];
+          edge_at(e0, pxl, py, bx0 + lane[l], rt0, rw0, t, qx, qy, d0, w0);
+          edge_at(e1, pxl, py, bx1 + lane[l], rt1, rw1, t, qx, qy, d1, w1);
+          edge_at(e2, pxl, py, bx2 + lane[l], rt2, rw2, t, qx, qy, d2, w2);
           const R dist = std::min(d0, std::min(d1, d2));
           const bool inside = (w0 > R(0)) & (w1 > R(0)) & (w2 > R(0));
           d[l] = (inside ? -dist : dist) * nscale;
@@ -432,9 +438,10 @@ struct SoftRasterCpu<R>::Impl {
         const R bx0 = px - e0.ax, bx1 = px - e1.ax, bx2 = px - e2.ax;
         for (int l = 0; l < kLanes; ++l) {
           R t0, t1, t2, qx0, qx1, qx2, qy0, qy1, qy2, d0, d1, d2, w0, w1, w2;
-          edge_at(e0, bx0 + lane[l], dy0, rt0, rw0, t0, qx0, qy0, d0, w0);
-          edge_at(e1, bx1 + lane[l], dy1, rt1, rw1, t1, qx1, qy1, d1, w1);
-          edge_at(e2, bx2 + lane[l], dy2, rt2, rw2, t2, qx2, qy2, d2, w2);
+          const R pxl = px + lane[l];
+          edge_at(e0, pxl, py, bx0 + lane[l], rt0, rw0, t0, qx0, qy0, d0, w0);
+          edge_at(e1, pxl, py, bx1 + lane[l], rt1, rw1, t1, qx1, qy1, d1, w1);
+          edge_at(e2, pxl, py, bx2 + lane[l], rt2, rw2, t2, qx2, qy2, d2, w2);
           // The nearest edge, ties to the lower number (kernels' nearest_edge).
           const bool c1 = d1 < d0;
           const R d01 = c1 ? d1 : d0;
