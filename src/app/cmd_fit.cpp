@@ -82,7 +82,7 @@ pictures/ (hoifit render's overlays, contact sheet, top view, plots).
   --categories LIST comma-separated (default refrigerator,laptop,storage_prismatic)
   --frames N        frames per video (default 10)
   --seed S          synthetic data seed (default 1)
-  --iters N (default 100), --mask-size N (default 64), --backend, --device, --threads,
+  --iters N (default 100), --mask-size N (default 128), --backend, --device, --threads,
   --weights, --config, --quiet: as for `hoifit fit`
 The defaults keep the demo within about 3 minutes on 2 CPU cores without a GPU; the
 accuracy benchmark (scripts/bench-accuracy.sh) uses the full settings.
@@ -469,7 +469,7 @@ int cmd_demo(const std::vector<std::string>& argv) {
   }
   common.device = int(args.integer("device", -1, -1, 64));
   common.search.iterations = uint32_t(args.integer("iters", 100, 1, 100000));
-  common.search.mask_size = uint32_t(args.integer("mask-size", 64, 1, 4096));
+  common.search.mask_size = uint32_t(args.integer("mask-size", 128, 1, 4096));
   common.search.threads = unsigned(args.integer("threads", 0, 0, 1024));
   common.config = args.has("config") ? read_config(args.str("config", "")) : default_config();
   common.weight_overrides = args.str("weights", "");
