@@ -98,9 +98,8 @@ class CpuRasterizer final : public Rasterizer {
       const RasterModel& model = scene_->models[it.model];
       std::vector<kernels::d::PartSums> sums(model.part_count(), kernels::d::part_sums_zero());
       std::vector<kernels::d::PartSums> compensation = sums;
-      uint32_t part = 0;
-      for_each_vertex(it, maps, [&](uint32_t v, const glm::dvec3& posed, const glm::dvec3& rest) {
-        while (v >= model.part_end[part]) ++part;
+      for_each_vertex(it, maps, [&](uint32_t part, uint32_t v, const glm::dvec3& posed,
+                                    const glm::dvec3& rest) {
         glm::dvec3 g(0.0);
         if (gradients) {
           const float* gv = r.grad.data() + 3 * (size_t(raster_items[i].vertex_offset) + v);
@@ -130,7 +129,7 @@ class CpuRasterizer final : public Rasterizer {
     validate_raster_call(*scene_, items, vertices, options);
   }
 
-  // Calls fn(v, posed, rest) for every vertex of the item's model in order, posed in double
+  // Calls fn(part, v, posed, rest) for every vertex of the item's model in order, posed in double
   // from the item's maps (kernels::d::pose_point): the reductions' vertices.
   template <class Fn>
   void for_each_vertex(const PosedItem& item, const std::vector<AffineMap>& maps, Fn&& fn) const {
@@ -142,7 +141,7 @@ class CpuRasterizer final : public Rasterizer {
           row2(m[8], m[9], m[10], m[11]);
       for (; v < model.part_end[k]; ++v) {
         const glm::dvec3 rest(model.rest[v][0], model.rest[v][1], model.rest[v][2]);
-        fn(v, kernels::d::pose_point(row0, row1, row2, rest), rest);
+        fn(k, v, kernels::d::pose_point(row0, row1, row2, rest), rest);
       }
     }
   }
