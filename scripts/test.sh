@@ -14,9 +14,10 @@
 #    checks leak (14 blocks, ~3.8 KB per instance) from a library the loader has unloaded
 #    by exit, which LeakSanitizer can neither name nor be told to ignore; sync validation
 #    is checked by the normal run;
-#  - the slowest test is skipped (sanitize_skip below): SearchFit.CleanVideoWithTheTrue-
-#    ModelIsRecovered takes ~270 s under ASan (~5x the next slowest) and runs the same
-#    search code as the other Search* tests, which do run.
+#  - the two slowest tests are skipped (sanitize_skip below): SearchFit.CleanVideoWithThe-
+#    TrueModelIsRecovered takes ~270 s under ASan (~5x the next slowest) and SearchFit.Search-
+#    OverAllModelsPicksTheTrueOne ~80 s without it; they run the same search code as the
+#    other Search* tests, which do run.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
@@ -45,7 +46,7 @@ else
   export ASAN_OPTIONS=${ASAN_OPTIONS:-detect_leaks=1:check_initialization_order=1:strict_init_order=1}
   export UBSAN_OPTIONS=${UBSAN_OPTIONS:-print_stacktrace=1:halt_on_error=1}
   export HOIFIT_VALIDATION=${HOIFIT_VALIDATION:-1}
-  sanitize_skip='^SearchFit\.CleanVideoWithTheTrueModelIsRecovered$'
+  sanitize_skip='^SearchFit\.(CleanVideoWithTheTrueModelIsRecovered|SearchOverAllModelsPicksTheTrueOne)$'
   set -- -E "$sanitize_skip" "$@"
 fi
 

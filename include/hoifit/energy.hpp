@@ -37,7 +37,8 @@
 // before (human.hpp) and is not part of a combination's energy.
 //
 // selection = mask + 0.3 contact + depth + range + smooth + pitch + roll + size + 0.3 facing
-// (weighted; centre and human excluded), the reference's final_loss. Every term is computed
+// (weighted; centre and human excluded), the reference's final_loss; the search leaves size
+// out by default (SearchOptions::size_in_selection). Every term is computed
 // at every evaluation; the iteration windows only decide which enter `total` and the gradient.
 #pragma once
 #include <array>
@@ -75,8 +76,10 @@ struct Combination {
 struct TermValues {
   double mask = 0, facing = 0, contact = 0, center = 0, range = 0, depth = 0, pitch = 0,
          roll = 0, smooth = 0, size = 0, aspect = 0;
-  double selection() const {
-    return mask + 0.3 * contact + depth + range + smooth + pitch + roll + size + 0.3 * facing;
+  // with_size false: without the size term (SearchOptions::size_in_selection).
+  double selection(bool with_size = true) const {
+    return mask + 0.3 * contact + depth + range + smooth + pitch + roll +
+           (with_size ? size : 0.0) + 0.3 * facing;
   }
 };
 // Name/value pairs of TermValues, in a fixed order (for results and logs).

@@ -34,7 +34,8 @@
 //   "settings": {"weights": {...}, "sigma": 1e-4 (first blur, NDC^2), "sigma_final": ..
 //                (the blur annealed to, NDC^2; == sigma when not annealed),
 //                "sigma_anneal_iterations": [begin, end], "mask_size": 256 (as fitted),
-//                "iterations": 200, "lr": 0.05, "init": "auto" | "reference",
+//                "iterations": 200, "lr": 0.05, "init": "auto" | "reference" | "gt",
+//                "selection": "no-size" | "reference",
 //                "window": "auto" | "gt", "window_how": "..", "depth": "contact" |
 //                "reference", "focal_px": .., "hoifit_version": "0.1.0"}
 #pragma once

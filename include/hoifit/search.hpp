@@ -15,6 +15,11 @@
 //              the person, its up is the person's up), depth from the person (the mean depth
 //              of the body over the interaction frames), x and y from the masks' box centre at
 //              that depth, and a uniform scale that gives the mask's height at that depth.
+//   gt         a diagnostic: as auto, but the combinations of the true model and part
+//              (3d_info.txt) start at the ground truth (rotation, translation, dimensions,
+//              jointstate.txt's motion; the contact curve's rotation identity, offset 0). Does
+//              the energy's minimum lie at the truth, and does it beat the other models' fits?
+//              Needs 3d_info.txt and jointstate.txt.
 #pragma once
 #include <atomic>
 #include <functional>
@@ -29,7 +34,7 @@
 namespace hoifit {
 
 enum class WindowMode { Auto, Gt };
-enum class InitMode { Auto, Reference };
+enum class InitMode { Auto, Reference, Truth };
 
 struct SearchProgress {
   uint32_t iteration = 0, iterations = 0;
@@ -63,8 +68,13 @@ struct SearchOptions {
   // The default, 0.05 px^2 from half to three quarters of the iterations, was chosen on clean
   // videos with the true model given (4 categories, 12 frames, 128 px; issue 5's note): the
   // dimension errors fell 1.3-3x, the location errors 1.2-1.6x.
-  // Default 0.05 px^2 from 0.5 to 0.75: chosen on clean videos with the true model (128 px
-  // masks, 12 frames, 4 categories; issue 5's note): dimension errors 2-4x smaller.
+  // The selection energy that ranks the combinations (TermValues::selection). false (the
+  // default): the reference's final_loss without its size term; true: the reference's. The
+  // size term is a prior on the object's absolute size (ReLU(m - 0.1)^2: smaller is better)
+  // that says nothing about which model it is, and in the ranking it favours whichever model
+  // was fitted smaller: on clean synthetic videos (true part, 128 px; issue 5's note) it
+  // chose a wrong laptop whose mask term was 1.3x the true one's.
+  bool size_in_selection = false;
   double sigma = 1e-4;
   double sigma_final_px2 = 0.05;
   double anneal_begin = 0.5, anneal_end = 0.75;

@@ -4,8 +4,8 @@
 // contact vertex, seen by a 1280x720 pinhole camera (focal 1000-1500 px, principal point at
 // the centre). The object stands 150-300 cm away (its centre's depth), turned within +-60
 // degrees of facing the camera, pitch 0.05-0.25 rad (seen from slightly above), roll within
-// +-0.05 rad, scaled to the real size of its category (0.9-1.1 times it; fridges at most
-// 175 cm tall). Its part moves: still, opening (revolute 40-100 degrees, prismatic 20-40
+// +-0.05 rad, scaled per axis to 0.9-1.1 times the real size its model was designed as
+// (synth_model_size_cm; fridges at most 175 cm tall). Its part moves: still, opening (revolute 40-100 degrees, prismatic 20-40
 // cm, within the limits), sometimes partly closing, still.
 //
 // A Mannequin (synth_person.hpp) stands in front of the object's front face, faces it, and

@@ -20,7 +20,9 @@
 // Ids are stable: "synth_<category>_<nn>", nn = 01, 02, ...; parts are named
 // "<k>_rescaled_sapien" like those read_cad_model returns.
 #pragma once
+#include <array>
 #include <cstdint>
+#include <optional>
 #include <string>
 #include <string_view>
 #include <vector>
@@ -37,5 +39,11 @@ std::vector<std::string> synth_categories();
 // The models of one category, in id order; each passes validate_model. Throws Error
 // (BadInput) "unknown synthetic CAD category \"<name>\"" for any other name.
 std::vector<ArticulatedModel> make_category_models(std::string_view category);
+
+// The size (x, y, z extents in cm) of the real object a model of make_category_models was
+// designed as, given its id ("synth_<category>_<nn>"); nullopt for any other id. The model
+// itself is normalised (largest extent 1); the synthetic scenes draw their objects around
+// this size, as an annotated CAD model has the proportions of the object it was chosen for.
+std::optional<std::array<double, 3>> synth_model_size_cm(const std::string& id);
 
 }  // namespace hoifit

@@ -48,7 +48,11 @@ include/hoifit/result.hpp).
   --config F        weights config (JSON; `--print-config` prints the defaults)
   --weights LIST    override weights: name=value,name=value (names: see --print-config)
   --window W        auto (default: inferred from masks and palms) or gt (jointstate.txt)
-  --init I          auto (default: from the person and the masks) or reference
+  --init I          auto (default: from the person and the masks), reference, or gt (a
+                    diagnostic: the true model and part start at the ground truth)
+  --selection S     how combinations are ranked: no-size (default: the reference's
+                    selection energy without its size prior, which favours whichever model
+                    was fitted smaller) or reference
   --depth D         contact (default: palm depth vs the contact vertex's) or reference (body
                     root vs object origin, the reference's; biased towards the camera)
   --focal PX        focal length when the video has no 3d_info.txt
@@ -114,11 +118,10 @@ struct Common {
   Verbosity verbosity = Verbosity::Normal;
 };
 
-const std::set<std::string> kCommonOptions = {"cad",    "out",    "model",   "part",  "hand",
-                                              "backend", "device", "iters",   "lr",    "config",
-                                              "weights", "window", "init",    "focal", "threads",
-                                              "mask-size", "depth", "sigma", "sigma-final",
-                                              "anneal"};
+const std::set<std::string> kCommonOptions = {
+    "cad",     "out",    "model", "part",      "hand",      "backend",   "device",
+    "iters",   "lr",     "config", "weights",  "window",    "init",      "selection",
+    "focal",   "threads", "mask-size", "depth", "sigma",    "sigma-final", "anneal"};
 
 Common parse_common(const Args& args) {
   Common c;
@@ -148,8 +151,17 @@ Common parse_common(const Args& args) {
   if (window != "auto" && window != "gt") throw bad_input("--window must be auto or gt");
   c.search.window = window == "gt" ? WindowMode::Gt : WindowMode::Auto;
   const std::string init = args.str("init", "auto");
-  if (init != "auto" && init != "reference") throw bad_input("--init must be auto or reference");
-  c.search.init = init == "reference" ? InitMode::Reference : InitMode::Auto;
+  if (init != "auto" && init != "reference" && init != "gt") {
+    throw bad_input("--init must be auto, reference or gt");
+  }
+  c.search.init = init == "reference" ? InitMode::Reference
+                  : init == "gt"      ? InitMode::Truth
+                                      : InitMode::Auto;
+  const std::string selection = args.str("selection", "no-size");
+  if (selection != "no-size" && selection != "reference") {
+    throw bad_input("--selection must be no-size or reference");
+  }
+  c.search.size_in_selection = selection == "reference";
   const std::string depth = args.str("depth", "contact");
   if (depth != "contact" && depth != "reference") {
     throw bad_input("--depth must be contact or reference");

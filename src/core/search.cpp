@@ -7,6 +7,7 @@
 #include <chrono>
 #include <cmath>
 #include <nlohmann/json.hpp>
+#include <numbers>
 #include <numeric>
 #include <set>
 
@@ -62,7 +63,9 @@ struct Adam {
   }
 };
 
-std::string init_name(InitMode mode) { return mode == InitMode::Auto ? "auto" : "reference"; }
+std::string init_name(InitMode mode) {
+  return mode == InitMode::Auto ? "auto" : mode == InitMode::Reference ? "reference" : "gt";
+}
 std::string window_name(WindowMode mode) { return mode == WindowMode::Auto ? "auto" : "gt"; }
 
 }  // namespace
@@ -286,7 +289,7 @@ FitResult fit_video(const Video& input_video,
   for (int k = 0; k < 3; ++k) initial[P::kScale + k] = 1.0;
   double auto_depth = 250.0;
   std::optional<double> auto_height_px;  // the masks' box diagonal (full-resolution pixels)
-  if (options.init == InitMode::Auto) {
+  if (options.init != InitMode::Reference) {
     Vec3d facing{}, ground{};
     double depth = 0;
     int n_depth = 0;
@@ -350,7 +353,7 @@ FitResult fit_video(const Video& input_video,
     }
   }
   std::vector<std::vector<double>> params(C, initial);
-  if (options.init == InitMode::Auto) {
+  if (options.init != InitMode::Reference) {
     // Per combination: the object's front is where the chosen palm touches it, so its centre
     // lies half its depth beyond the palm. With a uniform scale s that makes the model's
     // front diagonal (x-y extent) as long as the masks' box diagonal d_px at depth z,
@@ -386,6 +389,38 @@ FitResult fit_video(const Video& input_video,
         const double height_cm = *auto_height_px * z / fy;
         for (int k = 0; k < 3; ++k) combos[c].ratio[k] = height_cm / ey;
       }
+    }
+  }
+
+  if (options.init == InitMode::Truth) {
+    if (!video.annotation || !video.part_motion) {
+      throw bad_input(video.dir.string() + ": --init gt needs 3d_info.txt and jointstate.txt");
+    }
+    const ObjectAnnotation& a = *video.annotation;
+    const std::array<double, 6> r6 =
+        rotation_6d_from_matrix(rotation_from_euler_xyz(a.pitch, a.yaw, a.roll));
+    std::size_t started = 0;
+    for (std::size_t c = 0; c < C; ++c) {
+      const ArticulatedModel& model = *models[combos[c].model];
+      if (model.id != a.cad_model_id || combos[c].part != a.part_id) continue;
+      const Aabb box = bounding_box(model);
+      const bool prismatic = model.joints[combos[c].part].type == JointType::Prismatic;
+      std::vector<double>& p = params[c];
+      std::copy(r6.begin(), r6.end(), p.begin() + P::kR6);
+      for (int k = 0; k < 3; ++k) {
+        p[P::kX + k] = a.translation_m[k];  // cm / 100
+        p[P::kScale + k] =
+            a.dimensions_cm[k] / std::max(1e-9, double(box.max[k] - box.min[k])) / combos[c].ratio[k];
+      }
+      for (uint32_t t = 0; t < T; ++t) {
+        const double m = (*video.part_motion)[t];
+        p[P::kMotion + t] = prismatic ? m / 100.0 : m * std::numbers::pi / 180.0;
+      }
+      ++started;
+    }
+    if (started == 0) {
+      throw bad_input(video.dir.string() + ": --init gt: the true model " + a.cad_model_id +
+                      " part " + std::to_string(a.part_id) + " is not among the combinations");
     }
   }
 
@@ -432,7 +467,7 @@ FitResult fit_video(const Video& input_video,
         failure[c] = "non-finite energy or gradient at iteration " + std::to_string(iteration);
         continue;
       }
-      curves[c].push_back(results[i].terms.selection());
+      curves[c].push_back(results[i].terms.selection(options.size_in_selection));
       best = std::min(best, results[i].total);
       adam[c].step(params[c], results[i].grad, lr);
     }
@@ -469,7 +504,7 @@ FitResult fit_video(const Video& input_video,
   std::stable_sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) {
     if (failed[a] != failed[b]) return !failed[a];
     if (failed[a]) return false;
-    return final_terms[a]->selection() < final_terms[b]->selection();
+    return final_terms[a]->selection(options.size_in_selection) < final_terms[b]->selection(options.size_in_selection);
   });
   if (failed[order[0]]) {
     throw internal_error("every combination failed (" + failure[order[0]] + ")");
@@ -490,7 +525,7 @@ FitResult fit_video(const Video& input_video,
     r.failed = failed[c];
     r.failure = failure[c];
     if (!failed[c]) {
-      r.selection_energy = final_terms[c]->selection();
+      r.selection_energy = final_terms[c]->selection(options.size_in_selection);
       r.total_energy = final_total[c];
       for (const auto& [name, value] : term_list(*final_terms[c])) r.terms[name] = value;
     }
@@ -504,7 +539,7 @@ FitResult fit_video(const Video& input_video,
   result.part = combo.part;
   result.hand = combo.hand;
   result.contact_vertex = combo.contact_vertex;
-  result.energy = final_terms[best]->selection();
+  result.energy = final_terms[best]->selection(options.size_in_selection);
   std::array<double, 6> r6;
   std::copy_n(p.begin() + P::kR6, 6, r6.begin());
   result.rotation = rotation_from_6d(r6);
@@ -546,6 +581,7 @@ FitResult fit_video(const Video& input_video,
   settings["iterations"] = options.iterations;
   settings["lr"] = options.lr;
   settings["init"] = init_name(options.init);
+  settings["selection"] = options.size_in_selection ? "reference" : "no-size";
   settings["window"] = window_name(options.window);
   settings["window_how"] = window_how;
   settings["depth"] = options.depth == DepthMode::Contact ? "contact" : "reference";

@@ -415,7 +415,8 @@ Design trashcan_slim(double cell) {
 }
 
 // Laptops (lids hinged about the rear edge of the base), closed at rest: w x d, base and
-// lid thickness, opening limit.
+// lid thickness, opening limit. Their proportions differ (w / d 1.55, 1.25, 1.76) by more
+// than a synthetic scene's per-axis size jitter of 10 %, or the model could not be told.
 Design laptop(double cell, double w, double dp, double base, double lid_thickness,
               double upper_degrees) {
   Design d(cell);
@@ -430,7 +431,7 @@ Design laptop(double cell, double w, double dp, double base, double lid_thicknes
 
 Design laptop_ultrabook(double cell) { return laptop(cell, 34, 22, 1.5, 0.7, 135); }
 Design laptop_thick(double cell) { return laptop(cell, 30, 24, 2.6, 1.2, 120); }
-Design laptop_convertible(double cell) { return laptop(cell, 31, 20, 1.2, 0.6, 150); }
+Design laptop_convertible(double cell) { return laptop(cell, 37, 21, 1.1, 0.5, 150); }
 
 // Revolute storage: a single-door cabinet 45 x 75 x 40 hinged left; a two-door sideboard
 // 90 x 85 x 45; a two-door wardrobe 100 x 190 x 58; a wall cabinet 60 x 40 x 32 hinged
@@ -618,6 +619,21 @@ std::vector<ArticulatedModel> make_category_models(std::string_view category) {
     return models;
   }
   throw bad_input("unknown synthetic CAD category \"" + std::string(category) + "\"");
+}
+
+std::optional<std::array<double, 3>> synth_model_size_cm(const std::string& id) {
+  for (const CategoryDesigns& entry : catalogue()) {
+    const std::string prefix = "synth_" + std::string(entry.category) + "_";
+    if (id.size() != prefix.size() + 2 || id.compare(0, prefix.size(), prefix) != 0) continue;
+    const char a = id[prefix.size()], b = id[prefix.size() + 1];
+    if (a < '0' || a > '9' || b < '0' || b > '9') return std::nullopt;
+    const int k = (a - '0') * 10 + (b - '0') - 1;
+    if (k < 0 || k >= int(entry.designs.size())) return std::nullopt;
+    const Aabb box = design_box(entry.designs[size_t(k)](std::numeric_limits<double>::infinity()));
+    return std::array<double, 3>{double(box.max[0]) - box.min[0], double(box.max[1]) - box.min[1],
+                                 double(box.max[2]) - box.min[2]};
+  }
+  return std::nullopt;
 }
 
 }  // namespace hoifit

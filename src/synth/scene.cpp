@@ -87,21 +87,24 @@ Mat3d euler_rotation(double pitch, double yaw, double roll) {
       rotation_about_axis({0, 0, 1}, roll));
 }
 
-// Real sizes (width x, height y, depth z; cm) of each category, each drawn within 0.9-1.1
-// times these (the height up to `tallest` times), and the height of the surface it stands
-// on. A fridge is at most 0.97 * 180 = 175 cm tall: a taller one with its door open does
-// not fit in the frame (with a margin) at the widest view, 1000 px from 300 cm.
+// Per category: a typical real size (width x, height y, depth z; cm), the height of the
+// surface it stands on, and the tallest object drawn. An object is drawn at 0.9-1.1 times
+// (per axis) the size its model was designed as (synth_model_size_cm: an annotated CAD
+// model has the proportions of its object), or this typical size for a model that is not
+// one of make_category_models'. A fridge is at most 175 cm tall: a taller one with its door
+// open does not fit in the frame (with a margin) at the widest view, 1000 px from
+// 300 cm.
 struct CategorySetting {
   std::string_view name, prefix;
   Vec3d size_cm;
   double table_cm;
-  double tallest = 1.1;
+  double max_height_cm = 0;  // 0: no limit
 };
 constexpr std::array<CategorySetting, 9> kSettings = {{
     {"dishwasher", "b001", {60, 85, 60}, 0},
     {"laptop", "b003", {33, 2, 23}, 75},
     {"microwave", "b004", {50, 30, 38}, 90},
-    {"refrigerator", "b005", {70, 180, 70}, 0, 0.97},
+    {"refrigerator", "b005", {70, 180, 70}, 0, 175},
     {"trashcan", "b006", {35, 65, 35}, 0},
     {"washingmachine", "b007", {60, 85, 60}, 0},
     {"oven", "b009", {60, 90, 60}, 0},
@@ -772,8 +775,11 @@ SynthScene make_synth_scene(const std::vector<ArticulatedModel>& models,
   // Size (the orientation comes with the camera, below).
   scene.table_cm = setting.table_cm;
   Vec3d size{};
-  for (int a = 0; a < 3; ++a)
-    size[a] = setting.size_cm[a] * rng.uniform(0.9, a == 1 ? setting.tallest : 1.1);
+  const std::optional<std::array<double, 3>> designed = synth_model_size_cm(model.id);
+  for (int a = 0; a < 3; ++a) {
+    size[a] = (designed ? (*designed)[a] : setting.size_cm[a]) * rng.uniform(0.9, 1.1);
+  }
+  if (setting.max_height_cm > 0) size[1] = std::min(size[1], setting.max_height_cm);
   scene.pose.theta.assign(model.movable_count(), 0.0);
 
   // The schedule of the part motion and the opening drawn in the range.
