@@ -152,8 +152,13 @@ TEST(EnergyGradient, EveryNonMaskTermMatchesFiniteDifferencesInDouble) {
     // Iteration 2 <= iterations / 2: the centre term is on; iteration 8: the size term.
     for (DepthMode mode : {DepthMode::Contact, DepthMode::Reference}) {
       fx.problem.depth_mode = mode;
-      check_gradient(fx, *rasterizer, 2, 1e-6, 1e-6, true);
-      check_gradient(fx, *rasterizer, 8, 1e-6, 1e-6, true);
+      // Free motion values (the reference's) and steps outside the window 1..3 (frames 0, 4).
+      for (bool steps : {false, true}) {
+        SCOPED_TRACE(steps ? "motion steps" : "free motion");
+        fx.problem.motion_steps = steps;
+        check_gradient(fx, *rasterizer, 2, 1e-6, 1e-6, true);
+        check_gradient(fx, *rasterizer, 8, 1e-6, 1e-6, true);
+      }
     }
   }
 }
@@ -189,6 +194,32 @@ TEST(EnergyGradient, MaskTermThroughTheRendererMatchesFiniteDifferences) {
   const auto e = energy.evaluate({fx.combo}, {&fx.params}, 2, true).at(0);
   ASSERT_GT(e.terms.mask, 0.0);
   check_gradient(fx, *rasterizer, 2, 2e-4, 3e-2, false);
+  fx.problem.motion_steps = true;  // the mask term of frames 0 and 4 through the steps
+  check_gradient(fx, *rasterizer, 2, 2e-4, 3e-2, false);
+}
+
+// FitProblem::motion_steps: outside the window the raw motion entries are steps away from
+// it; resolve_motion sums them, raw_motion inverts it, and the window's own frames and the
+// other parameters are untouched.
+TEST(EnergyTerms, MotionOutsideTheWindowIsStepsFromItsEnds) {
+  FitProblem pr;
+  pr.frames = 7;
+  pr.interaction = {2, 3, 4};
+  std::vector<double> raw(P::size(7), 0.0);
+  for (std::size_t i = 0; i < raw.size(); ++i) raw[i] = 0.01 * double(i + 1);
+  const double th[7] = {0.5, -0.25, 1.0, 1.5, 2.0, 0.125, -0.0625};
+  for (int t = 0; t < 7; ++t) raw[P::kMotion + t] = th[t];
+  EXPECT_EQ(resolve_motion(pr, raw), raw) << "off by default";
+  pr.motion_steps = true;
+  const std::vector<double> r = resolve_motion(pr, raw);
+  for (std::size_t i = 0; i < P::kMotion; ++i) EXPECT_EQ(r[i], raw[i]);
+  const double expect[7] = {1.0 + -0.25 + 0.5, 1.0 + -0.25, 1.0, 1.5, 2.0, 2.0 + 0.125,
+                            2.0 + 0.125 - 0.0625};
+  for (int t = 0; t < 7; ++t) EXPECT_DOUBLE_EQ(r[P::kMotion + t], expect[t]) << t;
+  const std::vector<double> back = raw_motion(pr, r);
+  for (std::size_t i = 0; i < raw.size(); ++i) EXPECT_NEAR(back[i], raw[i], 1e-15) << i;
+  pr.interaction.clear();  // no window: nothing to hold on to
+  EXPECT_EQ(resolve_motion(pr, raw), raw);
 }
 
 TEST(EnergyGradient, VulkanPosedPathMatchesFiniteDifferences) {

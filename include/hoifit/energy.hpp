@@ -113,7 +113,24 @@ struct FitProblem {
   double sigma_final = 1e-4;
   uint32_t anneal_begin = 0, anneal_end = 0;
   double mask_sigma(uint32_t iteration) const;
+  // The part motion outside the interaction window as steps (hoifit's; false: the
+  // reference's free per-frame values). With it, the parameter of a frame after the window
+  // is its step from the frame before, and of a frame before the window its step to the
+  // frame after: th_t = th_last + sum_{last < s <= t} d_s, th_t = th_first + sum_{t <= s <
+  // first} d_s. The part then holds where the hand left it (all steps 0) unless the mask says
+  // otherwise: a frame whose part lies beyond the blur radius of its mask has no mask
+  // gradient of its own, and as a free value it stayed at a local minimum of the mask term
+  // while the window's last frame opened (a fridge door fitted 20 deg for 84). No effect
+  // without a window. BatchEnergy::evaluate takes and returns the raw parameters;
+  // resolve_motion gives the per-frame motion.
+  bool motion_steps = false;
 };
+
+// The per-frame part motion of raw parameters (FitProblem::motion_steps): the parameters
+// with their motion entries replaced by th_t; the identity when motion_steps is off or
+// there is no window. raw_motion is its inverse.
+std::vector<double> resolve_motion(const FitProblem& problem, const std::vector<double>& params);
+std::vector<double> raw_motion(const FitProblem& problem, const std::vector<double>& resolved);
 
 // Builds the problem from a loaded video: the camera (fx, fy given: 3d_info.txt's focal, or
 // the user's), masks' box centre, the human track (fit_human, unless given), and the
@@ -154,6 +171,7 @@ class BatchEnergy {
                                    const std::vector<const std::vector<double>*>& params,
                                    uint32_t iteration, bool gradients);
 
+  // rest_terms and frame_pose take resolved parameters (resolve_motion).
   // The non-mask terms of one combination in double, with their gradient added to `grad`
   // (sized like params), given the sums of the projected vertices over all frames (for the
   // centre term; `center_grad` receives dE/d(sum u), dE/d(sum v)). Public for the gradient
@@ -168,6 +186,9 @@ class BatchEnergy {
   const ArticulatedModel& model(uint32_t index) const { return *models_.at(index); }
 
  private:
+  std::vector<Evaluation> evaluate_resolved(
+      const std::vector<Combination>& combos, const std::vector<const std::vector<double>*>& params,
+      uint32_t iteration, bool gradients, const std::optional<std::pair<uint32_t, uint32_t>>& span);
   struct Impl;
   const FitProblem& problem_;
   std::vector<std::shared_ptr<const ArticulatedModel>> models_;

@@ -75,6 +75,14 @@ struct SearchOptions {
   // was fitted smaller: on clean synthetic videos (true part, 128 px; issue 5's note) it
   // chose a wrong laptop whose mask term was 1.3x the true one's.
   bool size_in_selection = false;
+  // The part motion outside the interaction window as steps from the window's ends
+  // (FitProblem::motion_steps; false, the default: the reference's free per-frame values).
+  // Off by default because it measured mixed (d3d preset, true model given, 4 videos,
+  // 12 frames, 128 px; issue 5's note): motion error laptop 19.3 -> 5.2 deg, chest location
+  // 5.6 -> 2.4 cm, but microwave motion 6.3 -> 9.4 deg (its inferred window began a frame
+  // late, and the held frames before it took the window's first value) and fridge location
+  // 0.5 -> 2.2 cm.
+  bool motion_steps = false;
   double sigma = 1e-4;
   double sigma_final_px2 = 0.05;
   double anneal_begin = 0.5, anneal_end = 0.75;

@@ -53,6 +53,10 @@ include/hoifit/result.hpp).
   --selection S     how combinations are ranked: no-size (default: the reference's
                     selection energy without its size prior, which favours whichever model
                     was fitted smaller) or reference
+  --motion M        reference (default: free per-frame values) or steps (outside the
+                    interaction window the part motion is optimised as steps from the
+                    window's ends: the part holds where the hand left it unless the mask
+                    says otherwise; measured mixed, see issue 5's note)
   --depth D         contact (default: palm depth vs the contact vertex's) or reference (body
                     root vs object origin, the reference's; biased towards the camera)
   --focal PX        focal length when the video has no 3d_info.txt
@@ -120,7 +124,7 @@ struct Common {
 
 const std::set<std::string> kCommonOptions = {
     "cad",     "out",    "model", "part",      "hand",      "backend",   "device",
-    "iters",   "lr",     "config", "weights",  "window",    "init",      "selection",
+    "iters",   "lr",     "config", "weights",  "window",    "init",      "selection", "motion",
     "focal",   "threads", "mask-size", "depth", "sigma",    "sigma-final", "anneal"};
 
 Common parse_common(const Args& args) {
@@ -162,6 +166,11 @@ Common parse_common(const Args& args) {
     throw bad_input("--selection must be no-size or reference");
   }
   c.search.size_in_selection = selection == "reference";
+  const std::string motion = args.str("motion", "reference");
+  if (motion != "steps" && motion != "reference") {
+    throw bad_input("--motion must be steps or reference");
+  }
+  c.search.motion_steps = motion == "steps";
   const std::string depth = args.str("depth", "contact");
   if (depth != "contact" && depth != "reference") {
     throw bad_input("--depth must be contact or reference");

@@ -5,6 +5,8 @@
 #include <algorithm>
 #include <cmath>
 #include <numeric>
+#include <optional>
+#include <utility>
 #include <set>
 
 #include "cpu/thread_pool.hpp"
@@ -425,13 +427,64 @@ double FitProblem::mask_sigma(uint32_t iteration) const {
   return sigma * std::pow(sigma_final / sigma, f);
 }
 
+namespace {
+// The first and last window frames, when motion_steps applies.
+std::optional<std::pair<uint32_t, uint32_t>> step_span(const FitProblem& pr) {
+  if (!pr.motion_steps || pr.interaction.empty()) return std::nullopt;
+  const auto [lo, hi] = std::minmax_element(pr.interaction.begin(), pr.interaction.end());
+  return std::make_pair(*lo, *hi);
+}
+}  // namespace
+
+std::vector<double> resolve_motion(const FitProblem& pr, const std::vector<double>& params) {
+  std::vector<double> out = params;
+  const auto span = step_span(pr);
+  if (!span) return out;
+  const auto [first, last] = *span;
+  double* th = out.data() + P::kMotion;
+  for (uint32_t t = last + 1; t < pr.frames; ++t) th[t] += th[t - 1];
+  for (uint32_t t = first; t-- > 0;) th[t] += th[t + 1];
+  return out;
+}
+
+std::vector<double> raw_motion(const FitProblem& pr, const std::vector<double>& resolved) {
+  std::vector<double> out = resolved;
+  const auto span = step_span(pr);
+  if (!span) return out;
+  const auto [first, last] = *span;
+  const double* th = resolved.data() + P::kMotion;
+  for (uint32_t t = last + 1; t < pr.frames; ++t) out[P::kMotion + t] = th[t] - th[t - 1];
+  for (uint32_t t = 0; t < first; ++t) out[P::kMotion + t] = th[t] - th[t + 1];
+  return out;
+}
+
 std::vector<BatchEnergy::Evaluation> BatchEnergy::evaluate(
     const std::vector<Combination>& combos, const std::vector<const std::vector<double>*>& params,
     uint32_t iteration, bool gradients) {
   const FitProblem& pr = problem_;
-  const uint32_t T = pr.frames;
   const std::size_t C = combos.size();
   if (params.size() != C) throw internal_error("BatchEnergy::evaluate: params/combos mismatch");
+  // Raw -> resolved motion (FitProblem::motion_steps); the gradient is chained back below.
+  const auto span = step_span(pr);
+  std::vector<std::vector<double>> resolved_storage;
+  std::vector<const std::vector<double>*> resolved = params;
+  if (span) {
+    resolved_storage.reserve(C);
+    for (std::size_t c = 0; c < C; ++c) {
+      resolved_storage.push_back(resolve_motion(pr, *params[c]));
+      resolved[c] = &resolved_storage.back();
+    }
+  }
+  return evaluate_resolved(combos, resolved, iteration, gradients, span);
+}
+
+std::vector<BatchEnergy::Evaluation> BatchEnergy::evaluate_resolved(
+    const std::vector<Combination>& combos, const std::vector<const std::vector<double>*>& params,
+    uint32_t iteration, bool gradients,
+    const std::optional<std::pair<uint32_t, uint32_t>>& span) {
+  const FitProblem& pr = problem_;
+  const uint32_t T = pr.frames;
+  const std::size_t C = combos.size();
   // Items: combination-major, frame-minor; each with one affine map per part of its model
   // (pose.hpp): the renderer poses the vertices itself and returns per-part sums.
   std::vector<PosedItem> items(C * T);
@@ -510,6 +563,17 @@ std::vector<BatchEnergy::Evaluation> BatchEnergy::evaluate(
         g[P::kMotion + t] += (prismatic ? 100.0 : 1.0) * pg.theta[combos[c].part];
       }
     });
+  }
+  if (gradients && span) {
+    // th_t depends on the raw entries of every frame between it and the window: the raw
+    // gradient of a step is the sum of the resolved gradients from it outwards, and the
+    // window's end frames collect those of all frames beyond them.
+    const auto [first, last] = *span;
+    for (Evaluation& e : out) {
+      double* g = e.grad.data() + P::kMotion;
+      for (uint32_t t = T - 1; t > last; --t) g[t - 1] += g[t];
+      for (uint32_t t = 0; t < first; ++t) g[t + 1] += g[t];
+    }
   }
   for (Evaluation& e : out) {
     bool finite = std::isfinite(e.total);

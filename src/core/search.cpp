@@ -238,6 +238,7 @@ FitResult fit_video(const Video& input_video,
   FitProblem problem =
       make_video_problem(video, fx, fy, window, options.weights, options.iterations, human);
   problem.depth_mode = options.depth;
+  problem.motion_steps = options.motion_steps;
   problem.sigma = options.sigma;
   problem.sigma_final = options.sigma;
   if (options.sigma_final_px2 > 0) {
@@ -416,6 +417,7 @@ FitResult fit_video(const Video& input_video,
         const double m = (*video.part_motion)[t];
         p[P::kMotion + t] = prismatic ? m / 100.0 : m * std::numbers::pi / 180.0;
       }
+      p = raw_motion(problem, p);
       ++started;
     }
     if (started == 0) {
@@ -534,7 +536,7 @@ FitResult fit_video(const Video& input_video,
   const std::size_t best = order[0];
   const Combination& combo = combos[best];
   const ArticulatedModel& model = *models[combo.model];
-  const std::vector<double>& p = params[best];
+  const std::vector<double> p = resolve_motion(problem, params[best]);
   result.cad_id = model.id;
   result.part = combo.part;
   result.hand = combo.hand;
@@ -582,6 +584,7 @@ FitResult fit_video(const Video& input_video,
   settings["lr"] = options.lr;
   settings["init"] = init_name(options.init);
   settings["selection"] = options.size_in_selection ? "reference" : "no-size";
+  settings["motion"] = options.motion_steps ? "steps" : "reference";
   settings["window"] = window_name(options.window);
   settings["window_how"] = window_how;
   settings["depth"] = options.depth == DepthMode::Contact ? "contact" : "reference";
