@@ -27,6 +27,15 @@
 //   annealing, aspect 0.3:    fridge 4.8/1.8, microwave  4.1/2.0, laptop 0.3/0.3, chest  5.9/2.4
 //   annealing, aspect 1:      fridge 4.1/1.7, microwave  7.7/3.0, laptop 3.2/0.3, chest  3.8/1.4
 // (the "annealing" rows include the smoothness change of energy.cpp; four videos only).
+// Again after the synthetic objects were drawn around their model's own size (90840a7;
+// the same command), location / dimension cm, and depth (the same with aspect 0.3):
+//   aspect 0:    fridge 5.2/2.2, microwave 4.8/1.2, laptop 1.2/0.6, chest 6.5/1.9
+//   aspect 0.1:  fridge 0.8/0.8, microwave 4.8/1.2, laptop 3.2/0.5, chest 5.2/1.4
+//   aspect 0.3:  fridge 0.9/0.6, microwave 4.2/1.1, laptop 0.3/0.6, chest 4.9/1.2
+//   + depth 10:  fridge 1.2/0.7, microwave 0.2/0.1, laptop 4.8/0.5, chest 1.5/0.6
+// and on the d3d preset of the same videos (`--preset d3d`), location cm, depth 1 / 3 / 10:
+// fridge 0.5/5.1/2.7, microwave 2.2/3.3/7.5, laptop 76.7/75.7/16.2, chest 5.6/5.9/2.5: no
+// clear winner, so depth stays 1.
 // With the contact term's rigid curve transform (R_c, t_c) the contact term fixes only the
 // shape of the hand's path, and the depth term (palm against contact vertex, energy.hpp's
 // DepthMode::Contact) the distance.
