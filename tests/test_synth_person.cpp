@@ -11,6 +11,7 @@
 
 #include "hoifit/body.hpp"
 #include "hoifit/error.hpp"
+#include "hoifit/human.hpp"
 #include "hoifit/synth_person.hpp"
 
 using hoifit::Hand;
@@ -366,6 +367,13 @@ TEST(SynthPerson, StandsOnATiltedFloor) {
   p.palm_target_cm = V{-20.0, 20.0, 330.0};
   const PersonFrame f = mannequin().pose(p);
   EXPECT_LT(angle_deg(ground_normal(f), p.up), 20.0);
+  // The reference's normal leans back (its ankles are above the floor, ~15 degrees); hoifit's
+  // from the toes and heels (GroundMode::Heels) is the floor's.
+  EXPECT_GT(angle_deg(ground_normal(f), p.up), 10.0);
+  const auto heels = hoifit::body_ground_normal(f.joints, mannequin().layout(175).joints,
+                                                hoifit::GroundMode::Heels);
+  ASSERT_TRUE(heels);
+  EXPECT_LT(angle_deg({(*heels)[0], (*heels)[1], (*heels)[2]}, p.up), 0.5);
   EXPECT_LT(angle_deg(sub(f.joints[spin::kNeck], f.joints[spin::kPelvis]), p.up), 1.0);  // upright
   EXPECT_LT(norm(sub(*p.palm_target_cm, f.vertices[mannequin().palm_vertex(Hand::Left)])), 1.0);
   p.up = {1.0, 0.0, 0.0};

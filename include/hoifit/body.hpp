@@ -37,7 +37,10 @@ enum class Hand { Left, Right };
 //   facing normal = (right_shoulder - left_hip) x (left_shoulder - right_hip), flipped to
 //                   agree with the arm right_wrist - right_shoulder;
 //   ground normal = (right_big_toe - left_ankle) x (left_big_toe - right_ankle), flipped to
-//                   agree with the leg left_knee - left_ankle.
+//                   agree with the leg left_knee - left_ankle;
+//   hoifit's ground normal (GroundMode::Heels, human.hpp) = (right_big_toe - left_heel) x
+//                   (left_big_toe - right_heel), the same flip: toes and heels lie on the
+//                   floor, ankles ~8 cm above it.
 struct BodyJoints {
   std::uint32_t right_shoulder = 33;
   std::uint32_t left_hip = 28;
@@ -49,6 +52,8 @@ struct BodyJoints {
   std::uint32_t left_big_toe = 19;
   std::uint32_t right_ankle = 25;
   std::uint32_t left_knee = 29;
+  std::uint32_t left_heel = 21;
+  std::uint32_t right_heel = 24;
 };
 
 // The body.json name of each BodyJoints member (for parsing, validating and printing).
@@ -56,7 +61,7 @@ struct BodyJointField {
   std::string_view name;
   std::uint32_t BodyJoints::*member;
 };
-inline constexpr std::array<BodyJointField, 10> kBodyJointFields = {{
+inline constexpr std::array<BodyJointField, 12> kBodyJointFields = {{
     {"right_shoulder", &BodyJoints::right_shoulder},
     {"left_hip", &BodyJoints::left_hip},
     {"left_shoulder", &BodyJoints::left_shoulder},
@@ -67,6 +72,8 @@ inline constexpr std::array<BodyJointField, 10> kBodyJointFields = {{
     {"left_big_toe", &BodyJoints::left_big_toe},
     {"right_ankle", &BodyJoints::right_ankle},
     {"left_knee", &BodyJoints::left_knee},
+    {"left_heel", &BodyJoints::left_heel},
+    {"right_heel", &BodyJoints::right_heel},
 }};
 
 struct BodyLayout {

@@ -29,9 +29,16 @@ struct HumanTrack {
   double scale = 1.0;                        // a: mesh units -> cm
 };
 
+// Which joints give the ground normal. Reference: toes and ankles (REFERENCE.md §2); the
+// ankles are ~8 cm above the floor, so the normal leans back ~15 degrees from the floor's
+// (measured on the synthetic mannequin, whose joints sit where SMPL's do). Heels: toes and
+// heels, all on the floor (not the search's default: SearchOptions::ground).
+enum class GroundMode { Heels, Reference };
+
 // fx, fy: full-resolution focal lengths. Throws Error (BadInput) naming the frame when a
 // frame's body cannot be placed (e.g. all its 2D vertices coincide).
-HumanTrack fit_human(const Video& video, double fx, double fy);
+HumanTrack fit_human(const Video& video, double fx, double fy,
+                     GroundMode ground = GroundMode::Reference);
 
 // The reference's human term for one frame at translation x (cm), for tests.
 double human_fit_energy(const HumanFrame& human, double scale, const Vec3d& x, double fx,
@@ -42,6 +49,7 @@ double human_fit_energy(const HumanFrame& human, double scale, const Vec3d& x, d
 std::optional<Vec3d> body_facing_normal(const std::vector<std::array<float, 3>>& joints,
                                         const BodyJoints& names);
 std::optional<Vec3d> body_ground_normal(const std::vector<std::array<float, 3>>& joints,
-                                        const BodyJoints& names);
+                                        const BodyJoints& names,
+                                        GroundMode mode = GroundMode::Reference);
 
 }  // namespace hoifit

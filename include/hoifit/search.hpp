@@ -83,6 +83,12 @@ struct SearchOptions {
   // late, and the held frames before it took the window's first value) and fridge location
   // 0.5 -> 2.2 cm.
   bool motion_steps = false;
+  // The joints of the ground normal (human.hpp's GroundMode). The reference's by default:
+  // heels measured mixed (issue 5's note; 4 videos each of the clean and d3d presets, true
+  // model, 12 frames, 128 px): d3d laptop orientation 40.6 -> 4.1 deg and location 77 ->
+  // 10 cm, d3d chest 5.6 -> 2.2 cm, but the clean laptop fell into a bad minimum (lid
+  // motion 1.2 -> 34.5 deg) and the clean fridge 0.9 -> 2.8 cm.
+  GroundMode ground = GroundMode::Reference;
   double sigma = 1e-4;
   double sigma_final_px2 = 0.05;
   double anneal_begin = 0.5, anneal_end = 0.75;

@@ -57,6 +57,9 @@ include/hoifit/result.hpp).
                     interaction window the part motion is optimised as steps from the
                     window's ends: the part holds where the hand left it unless the mask
                     says otherwise; measured mixed, see issue 5's note)
+  --ground G        reference (default: the ground normal from the toes and ankles,
+                    which leans back ~15 deg) or heels (toes and heels, on the floor;
+                    measured mixed, see issue 5's note)
   --depth D         contact (default: palm depth vs the contact vertex's) or reference (body
                     root vs object origin, the reference's; biased towards the camera)
   --focal PX        focal length when the video has no 3d_info.txt
@@ -124,7 +127,7 @@ struct Common {
 
 const std::set<std::string> kCommonOptions = {
     "cad",     "out",    "model", "part",      "hand",      "backend",   "device",
-    "iters",   "lr",     "config", "weights",  "window",    "init",      "selection", "motion",
+    "iters",   "lr",     "config", "weights",  "window",    "init",      "selection", "motion", "ground",
     "focal",   "threads", "mask-size", "depth", "sigma",    "sigma-final", "anneal"};
 
 Common parse_common(const Args& args) {
@@ -171,6 +174,11 @@ Common parse_common(const Args& args) {
     throw bad_input("--motion must be steps or reference");
   }
   c.search.motion_steps = motion == "steps";
+  const std::string ground = args.str("ground", "reference");
+  if (ground != "heels" && ground != "reference") {
+    throw bad_input("--ground must be heels or reference");
+  }
+  c.search.ground = ground == "heels" ? GroundMode::Heels : GroundMode::Reference;
   const std::string depth = args.str("depth", "contact");
   if (depth != "contact" && depth != "reference") {
     throw bad_input("--depth must be contact or reference");

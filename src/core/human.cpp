@@ -163,12 +163,16 @@ std::optional<Vec3d> body_facing_normal(const std::vector<std::array<float, 3>>&
 }
 
 std::optional<Vec3d> body_ground_normal(const std::vector<std::array<float, 3>>& joints,
-                                        const BodyJoints& b) {
+                                        const BodyJoints& b, GroundMode mode) {
+  if (mode == GroundMode::Heels) {
+    return oriented_normal(joints, b.right_big_toe, b.left_heel, b.left_big_toe, b.right_heel,
+                           b.left_knee, b.left_ankle);
+  }
   return oriented_normal(joints, b.right_big_toe, b.left_ankle, b.left_big_toe, b.right_ankle,
                          b.left_knee, b.left_ankle);
 }
 
-HumanTrack fit_human(const Video& video, double fx, double fy) {
+HumanTrack fit_human(const Video& video, double fx, double fy, GroundMode ground) {
   const std::size_t frames = video.frame_count();
   HumanTrack track;
   track.scale = video.body.scale_to_cm();
@@ -202,7 +206,7 @@ HumanTrack fit_human(const Video& video, double fx, double fy) {
                                      track.scale * m[2] + x[2]};
     }
     track.facing[t] = body_facing_normal(human.joints, video.body.joints);
-    track.ground[t] = body_ground_normal(human.joints, video.body.joints);
+    track.ground[t] = body_ground_normal(human.joints, video.body.joints, ground);
   }
   return track;
 }

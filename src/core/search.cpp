@@ -219,7 +219,7 @@ FitResult fit_video(const Video& input_video,
   }
 
   // The window (inferred from the masks and the human track).
-  HumanTrack human = fit_human(video, fx, fy);
+  HumanTrack human = fit_human(video, fx, fy, options.ground);
   std::optional<std::vector<uint32_t>> gt_window;
   if (video.part_motion) gt_window = gt_interaction_frames(*video.part_motion, video.category);
   std::vector<uint32_t> window;
@@ -585,6 +585,7 @@ FitResult fit_video(const Video& input_video,
   settings["init"] = init_name(options.init);
   settings["selection"] = options.size_in_selection ? "reference" : "no-size";
   settings["motion"] = options.motion_steps ? "steps" : "reference";
+  settings["ground"] = options.ground == GroundMode::Heels ? "heels" : "reference";
   settings["window"] = window_name(options.window);
   settings["window_how"] = window_how;
   settings["depth"] = options.depth == DepthMode::Contact ? "contact" : "reference";
