@@ -26,6 +26,7 @@
 #include "hoifit/synth_cad.hpp"
 #include "hoifit/video.hpp"
 #include "test_util.hpp"
+#include "vulkan/context.hpp"
 
 namespace hoifit {
 namespace {
@@ -472,19 +473,31 @@ TEST(SearchCli, DeviceLostDuringFitFallsBackToTheCpuWithBackendAuto) {
                 "HOIFIT_FAULT=device_lost@3"),
             5);
   EXPECT_FALSE(std::filesystem::exists(root / "a" / s.video.name / "result.json"));
-  // --backend auto: reported, the video is fitted again on the CPU and finishes.
+  // --backend auto on device 0 (asked for, so used even when it is lavapipe): reported, the
+  // video is fitted again on the CPU and finishes.
+  auto log_text = [&] {
+    std::ifstream in(root / "log");
+    return std::string((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  };
   for (const char* fault : {"device_lost@3", "oom@2"}) {
     SCOPED_TRACE(fault);
     const auto out = root / fault;
-    EXPECT_EQ(run(common + " --backend auto --out '" + out.string() + "'", root / "log",
+    EXPECT_EQ(run(common + " --backend auto --device 0 --out '" + out.string() + "'", root / "log",
                   "HOIFIT_FAULT=" + std::string(fault)),
               0);
-    std::ifstream in(root / "log");
-    const std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+    const std::string text = log_text();
     EXPECT_NE(text.find("continuing on the CPU backend"), std::string::npos) << text;
     const FitResult r = read_result(out / s.video.name / "result.json");
     EXPECT_EQ(r.backend, "cpu");
   }
+  // --backend auto without a device asked for passes over a CPU implementation of Vulkan.
+  bool cpu_device = false;
+  for (const vk::DeviceInfo& d : vk::list_devices(-1)) cpu_device = cpu_device || (d.chosen && d.type == "cpu");
+  const auto out = root / "auto";
+  EXPECT_EQ(run(common + " --backend auto --out '" + out.string() + "'", root / "log"), 0);
+  const FitResult r = read_result(out / s.video.name / "result.json");
+  EXPECT_EQ(r.backend, cpu_device ? "cpu" : "vulkan");
+  EXPECT_EQ(log_text().find("CPU implementation") != std::string::npos, cpu_device) << log_text();
 }
 
 // The result without what differs between runs (timing).

@@ -7,8 +7,10 @@
 
 namespace hoifit {
 
-// backend: "auto" (Vulkan when a device exists, else the CPU path with a one-line notice on
-// stderr), "vulkan" (error when there is none) or "cpu". device: see make_vulkan_rasterizer.
+// backend: "auto" (Vulkan when a device exists and is not a CPU implementation such as
+// lavapipe, unless a device was asked for by index or HOIFIT_DEVICE; else the CPU path,
+// with a one-line notice on stderr), "vulkan" (error when there is none) or "cpu".
+// device: see make_vulkan_rasterizer.
 std::unique_ptr<Rasterizer> make_rasterizer(const std::string& backend, int device = -1);
 
 }  // namespace hoifit

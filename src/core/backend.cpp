@@ -1,8 +1,10 @@
 #include "hoifit/backend.hpp"
 
 #include <cstdio>
+#include <cstdlib>
 
 #include "hoifit/error.hpp"
+#include "vulkan/context.hpp"
 
 namespace hoifit {
 
@@ -11,6 +13,21 @@ std::unique_ptr<Rasterizer> make_rasterizer(const std::string& backend, int devi
   if (backend == "vulkan") return make_vulkan_rasterizer(device);
   if (backend == "auto") {
     try {
+      // Unless a device was asked for, a CPU implementation of Vulkan (lavapipe) is passed
+      // over: the CPU path computes the same thing ~12x faster on the same cores (README's
+      // throughput table: 880 against 75 frame evaluations per second).
+      const bool asked = device >= 0 || std::getenv("HOIFIT_DEVICE") != nullptr;
+      if (!asked) {
+        for (const vk::DeviceInfo& d : vk::list_devices(-1)) {
+          if (d.chosen && d.type == "cpu") {
+            std::fprintf(stderr,
+                         "hoifit: the only Vulkan device is a CPU implementation (%s); using the "
+                         "CPU backend, faster there (--backend vulkan or --device N uses it)\n",
+                         d.name.c_str());
+            return make_cpu_rasterizer();
+          }
+        }
+      }
       return make_vulkan_rasterizer(device);
     } catch (const Error& e) {
       if (e.kind() != ErrorKind::NoDevice) throw;
