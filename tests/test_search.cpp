@@ -275,6 +275,43 @@ TEST(SearchFit, SearchOverAllModelsPicksTheTrueOne) {
   }
 }
 
+// --init gt starts the true model and part at the ground truth: with a vanishing learning
+// rate the result is the truth (through raw_motion and back with --motion steps too); a
+// model that is not the truth's starts as auto.
+TEST(SearchInit, GtStartsTheTrueCombinationAtTheTruth) {
+  SynthVideo s("refrigerator", SynthPreset::Clean, 6, 2);
+  const ObjectAnnotation& a = *s.video.annotation;
+  for (bool steps : {false, true}) {
+    SCOPED_TRACE(steps ? "motion steps" : "free motion");
+    SearchOptions o = quick_options(32, 1);
+    o.init = InitMode::Truth;
+    o.lr = 1e-9;
+    o.model_id = s.truth->id;
+    o.part = a.part_id;
+    o.motion_steps = steps;
+    auto rasterizer = make_cpu_rasterizer(2);
+    const FitResult r = fit_video(s.video, s.models, *rasterizer, o);
+    ASSERT_FALSE(r.interaction_frames.empty());
+    for (int k = 0; k < 3; ++k) {
+      EXPECT_NEAR(r.translation_cm[k], 100.0 * a.translation_m[k], 1e-5);
+      EXPECT_NEAR(r.dimensions_cm[k], a.dimensions_cm[k], 1e-5);
+    }
+    const std::array<double, 3> euler{a.pitch, a.yaw, a.roll};
+    for (int k = 0; k < 3; ++k) EXPECT_NEAR(r.euler_xyz_rad[k], euler[k], 1e-6);
+    ASSERT_EQ(r.part_motion.size(), s.video.part_motion->size());
+    for (std::size_t t = 0; t < r.part_motion.size(); ++t) {
+      EXPECT_NEAR(r.part_motion[t], (*s.video.part_motion)[t], 1e-5) << t;
+    }
+  }
+  SearchOptions o = quick_options(32, 1);
+  o.init = InitMode::Truth;
+  for (const auto& m : s.models) {
+    if (m->id != s.truth->id) o.model_id = m->id;
+  }
+  auto rasterizer = make_cpu_rasterizer(2);
+  EXPECT_THROW(fit_video(s.video, s.models, *rasterizer, o), Error) << "no true combination";
+}
+
 TEST(SearchFailures, NonFiniteCombinationIsStoppedAndTheOthersGoOn) {
   SynthVideo s("refrigerator", SynthPreset::Clean, 4, 2);
   SearchOptions o = quick_options(32, 6);
