@@ -5,8 +5,9 @@
 // the centre). The object stands 150-300 cm away (its centre's depth), turned within +-60
 // degrees of facing the camera, pitch 0.05-0.25 rad (seen from slightly above), roll within
 // +-0.05 rad, scaled per axis to 0.9-1.1 times the real size its model was designed as
-// (synth_model_size_cm; fridges at most 175 cm tall). Its part moves: still, opening (revolute 40-100 degrees, prismatic 20-40
-// cm, within the limits), sometimes partly closing, still.
+// (synth_model_size_cm; fridges at most 175 cm tall). Its part moves: still, opening
+// (revolute 40-100 degrees, prismatic 20-40 cm, within the limits), sometimes partly
+// closing, still.
 //
 // A Mannequin (synth_person.hpp) stands in front of the object's front face, faces it, and
 // keeps its palm on the posed contact vertex (plus the d3d offset) while the part moves
@@ -49,7 +50,9 @@
 //   joints3d/NNNN.npy         49 x 3 float32 in the same units; a frame without a detected
 //                             person (d3d preset, occasionally) gets 147 values, shape (147,)
 //                             (the person is still drawn in its frame and in smplv2d/smplmesh)
-//   body.json                 Mannequin::body_json
+//   body.json                 Mannequin::body_json at the assumed height, 175 cm (the
+//                             reference's for EFT meshes), whatever height the person was
+//                             drawn at: estimated meshes do not know the person's size
 // The scene's numbers are rounded as 3d_info.txt and jointstate.txt store them (9 and 6
 // decimals) when it is drawn, so the masks and frames agree exactly with those files.
 //
@@ -97,6 +100,8 @@ struct SynthOptions {
 // Image geometry shared by every synthetic video.
 inline constexpr int kSynthWidth = 1280, kSynthHeight = 720;
 inline constexpr int kSynthMaskSize = 256;  // 1280 / 5
+// The height body.json states (see the layout above).
+inline constexpr double kAssumedPersonHeightCm = 175.0;
 
 struct SynthScene {
   std::string category;

@@ -143,7 +143,10 @@ void write_synth_video(const fs::path& dir, const ArticulatedModel& model,
     joint_text += line;
   }
   write_file_atomic(dir / "jointstate.txt", joint_text);
-  write_file_atomic(dir / "body.json", mannequin.body_json(scene.height_cm));
+  // The height a fit assumes (the reference's 175 cm), not the drawn person's: the mesh in
+  // smplmesh/ is in reference units (1.709 tall) whatever the person's height, as EFT's, so
+  // the true height here would hand the fit the person's metric size and depth.
+  write_file_atomic(dir / "body.json", mannequin.body_json(kAssumedPersonHeightCm));
 
   // Two renderer scenes: the object alone at mask size, object + person at frame size.
   const uint32_t object_vertices = uint32_t(model.vertices.size());
