@@ -6,9 +6,14 @@
 // Stage 3: per (tile, item), forward and backward of the soft silhouette.
 //
 // The 32 lanes of a 16 x 16 tile each own one column of 8 pixels; lanes 8k..8k+7 cover an
-// 8 x 8 block, so a subgroup of 8 (lavapipe) skips a face that misses its block. The tile's
-// faces are staged 32 at a time in shared memory, with their distance constants
-// (kernels: face_geom).
+// 8 x 8 block. The tile's faces are staged 32 at a time in shared memory, with their
+// distance constants (kernels: face_geom); each subgroup then lists the staged faces that
+// touch its pixels (list_faces) and loops over that list only. A branch that skips a face
+// would not do: lavapipe runs both sides of a branch, uniform or not, with lanes masked
+// (measured: `if (misses) continue` saved 4 %), but a loop ends when all its lanes do, so
+// a subgroup of 8 (lavapipe) pays for the faces of its 8 x 8 block, not of the tile (1.9x
+// fewer pixel-face pairs on the benchmark mesh). On a GPU with 32-lane subgroups the list
+// is the tile's.
 // Forward: each pixel multiplies (1 - D_j) over the tile's faces in face order
 // (signed_distance2, soft_probability); then the loss per pixel (pixel_loss) and the
 // tile's energy, summed in lane order.
@@ -33,42 +38,54 @@ const uint MAX_SUBGROUPS = 8u;  // the host requires a subgroup size >= 4
 shared vec2 s_v0[32];
 shared vec2 s_v1[32];
 shared vec2 s_v2[32];
-shared vec3 s_inv[32];
-shared float s_orient[32];
 shared ivec4 s_rect[32];
 shared float s_energy[32];
 shared uint s_active[32];
 shared float s_part[32 * MAX_SUBGROUPS * 6];
+shared uint s_list[32 * MAX_SUBGROUPS];
 
 // Stages bin entries [start, start + 32) of the tile; returns how many there are.
 uint stage_faces(uint bin_base, uint count, uint start, uint item) {
   uint lane = gl_LocalInvocationID.x;
   if (start + lane < count) {
     FaceData fd = faces[item * P.face_stride + bins[bin_base + start + lane]];
-    FaceGeom g = face_geom(fd.p0, fd.p1, fd.p2);
-    s_v0[lane] = g.v0;
-    s_v1[lane] = g.v1;
-    s_v2[lane] = g.v2;
-    s_inv[lane] = g.inv_len2;
-    s_orient[lane] = g.orient;
+    s_v0[lane] = fd.p0;
+    s_v1[lane] = fd.p1;
+    s_v2[lane] = fd.p2;
     s_rect[lane] = ivec4(fd.rect_min, fd.rect_max);
   }
   barrier();
   return min(32u, count - start);
 }
 
-FaceGeom staged(uint j) {
-  FaceGeom g;
-  g.v0 = s_v0[j];
-  g.v1 = s_v1[j];
-  g.v2 = s_v2[j];
-  g.inv_len2 = s_inv[j];
-  g.orient = s_orient[j];
-  return g;
-}
+// The distance constants of staged face j, computed by every lane: cheaper on lavapipe than
+// loading them (a load from shared memory is a loop over the lanes there, ~35 % of the
+// forward's time with 14 loaded values per face; 6 now).
+FaceGeom staged(uint j) { return face_geom(s_v0[j], s_v1[j], s_v2[j]); }
 
 bool misses(ivec4 r, ivec4 block) {
   return r.x > block.z || r.z < block.x || r.y > block.w || r.w < block.y;
+}
+
+// Lists, in staging order, the n staged faces whose rectangles touch this subgroup's pixel
+// block: s_list[32 * gl_SubgroupID + i] for i < the returned count (uniform in the
+// subgroup). With zero_parts, also clears this subgroup's backward partial sums of the
+// faces left out (the reduction below reads every subgroup's partial of every face).
+uint list_faces(uint n, ivec4 block, bool zero_parts) {
+  uint base = 32u * gl_SubgroupID;
+  uint m = 0u;
+  for (uint first = 0u; first < n; first += gl_SubgroupSize) {
+    uint j = first + gl_SubgroupInvocationID;
+    bool keep = j < n && !misses(s_rect[j], block);
+    uint at = m + subgroupExclusiveAdd(keep ? 1u : 0u);
+    if (keep) s_list[base + at] = j;
+    if (zero_parts && j < n && !keep)
+      for (uint c = 0u; c < 6u; ++c) s_part[(j * MAX_SUBGROUPS + gl_SubgroupID) * 6u + c] = 0.0;
+    m += subgroupAdd(keep ? 1u : 0u);
+  }
+  subgroupMemoryBarrierShared();
+  subgroupBarrier();
+  return m;
 }
 
 void main() {
@@ -84,7 +101,7 @@ void main() {
 
   int px = int(gl_WorkGroupID.x) * TILE + int((lane & 7u) | (((lane >> 3u) & 1u) << 3u));
   int py0 = int(gl_WorkGroupID.y) * TILE + int(lane >> 4u) * int(PIX);
-  // The pixels of this lane's subgroup: faces missing them are skipped by the subgroup.
+  // The pixels of this lane's subgroup (list_faces leaves out the faces that miss them).
   ivec4 block = ivec4(subgroupMin(px), subgroupMin(py0), subgroupMax(px),
                       subgroupMax(py0) + int(PIX) - 1);
 
@@ -92,13 +109,11 @@ void main() {
   [[unroll]] for (uint k = 0u; k < PIX; ++k) T[k] = 1.0;
   for (uint start = 0u; start < count; start += 32u) {
     uint n = stage_faces(bin_base, count, start, item);
-    for (uint j = 0u; j < n; ++j) {
-      ivec4 r = s_rect[j];
-      if (misses(r, block)) continue;  // uniform in the subgroup
-      FaceGeom g = staged(j);
-      bool column = px >= r.x && px <= r.z;
-      // All PIX rows, unrolled, the face's rows selected: T stays in registers (a loop over
-      // the face's rows indexes T dynamically, which lavapipe spills to memory).
+    uint m = list_faces(n, block, false);
+    for (uint i = 0u; i < m; ++i) {
+      FaceGeom g = staged(s_list[32u * gl_SubgroupID + i]);
+      // All PIX rows, unrolled: T stays in registers (a loop over the face's rows indexes T
+      // dynamically, which lavapipe spills to memory).
       [[unroll]] for (uint k = 0u; k < PIX; ++k) {
         int py = py0 + int(k);
         vec2 p = vec2(float(px) + 0.5, float(py) + 0.5);
@@ -106,7 +121,7 @@ void main() {
         float D;
         float Dc;
         soft_probability(d, P.inv_sigma, D, Dc);
-        T[k] *= column && py >= r.y && py <= r.w && d <= P.blur2 ? Dc : 1.0;
+        T[k] *= d <= P.blur2 ? Dc : 1.0;  // (the face's rectangle holds its blur radius)
       }
     }
     barrier();
@@ -151,31 +166,29 @@ void main() {
   for (uint start = 0u; start < count; start += 32u) {
     barrier();  // the previous chunk's s_part and staged faces are consumed
     uint n = stage_faces(bin_base, count, start, item);
-    for (uint j = 0u; j < n; ++j) {
-      ivec4 r = s_rect[j];
+    uint m = list_faces(n, block, true);
+    for (uint i = 0u; i < m; ++i) {
+      uint j = s_list[32u * gl_SubgroupID + i];
       vec2 a0 = vec2(0.0);
       vec2 a1 = vec2(0.0);
       vec2 a2 = vec2(0.0);
-      if (!misses(r, block)) {  // uniform in the subgroup
-        FaceGeom geom = staged(j);
-        bool column = px >= r.x && px <= r.z;
-        [[unroll]] for (uint k = 0u; k < PIX; ++k) {  // as in the forward
-          int py = py0 + int(k);
-          vec2 p = vec2(float(px) + 0.5, float(py) + 0.5);
-          EdgeHit h = nearest_edge(p, geom);
-          float d = signed_distance2(h) * P.ndc_scale2;
-          float D;
-          float Dc;
-          soft_probability(d, P.inv_sigma, D, Dc);
-          bool use = column && py >= r.y && py <= r.w && d <= P.blur2;
-          // dS/dd = -D T / sigma; g holds dE/dS * T (zero for inactive pixels).
-          signed_distance2_grad(h, use ? -g[k] * D * P.inv_sigma * P.ndc_scale2 : 0.0,
-                                a0, a1, a2);
-        }
-        a0 = subgroupAdd(a0);
-        a1 = subgroupAdd(a1);
-        a2 = subgroupAdd(a2);
+      FaceGeom geom = staged(j);
+      [[unroll]] for (uint k = 0u; k < PIX; ++k) {  // as in the forward
+        int py = py0 + int(k);
+        vec2 p = vec2(float(px) + 0.5, float(py) + 0.5);
+        EdgeHit h = nearest_edge(p, geom);
+        float d = signed_distance2(h) * P.ndc_scale2;
+        float D;
+        float Dc;
+        soft_probability(d, P.inv_sigma, D, Dc);
+        bool use = d <= P.blur2;
+        // dS/dd = -D T / sigma; g holds dE/dS * T (zero for inactive pixels).
+        signed_distance2_grad(h, use ? -g[k] * D * P.inv_sigma * P.ndc_scale2 : 0.0,
+                              a0, a1, a2);
       }
+      a0 = subgroupAdd(a0);
+      a1 = subgroupAdd(a1);
+      a2 = subgroupAdd(a2);
       if (subgroupElect()) {
         uint at = (j * MAX_SUBGROUPS + gl_SubgroupID) * 6u;
         s_part[at] = a0.x;
