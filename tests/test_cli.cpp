@@ -149,6 +149,19 @@ TEST_F(Cli, BadInputIsAOneLineErrorWithStatus2) {
   EXPECT_EQ(r.status, 2);
   EXPECT_NE(r.err.find("--sigma"), std::string::npos) << r.err;
 
+  // A choice's error lists every value (Args::choice), and the value is checked before the
+  // files are read.
+  r = hoifit("silhouette --mesh " + q(dir_ / "box.obj") + " " + camera() + " --loss l1 --out " +
+                 q(dir_ / "o"),
+             dir_);
+  EXPECT_EQ(r.status, 2);
+  EXPECT_NE(r.err.find("--loss must be mask or mse, not 'l1'"), std::string::npos) << r.err;
+  r = hoifit("fit " + q(dir_) + " --cad " + q(dir_) + " --out " + q(dir_ / "o") + " --init best",
+             dir_);
+  EXPECT_EQ(r.status, 2);
+  EXPECT_NE(r.err.find("--init must be auto, reference or gt, not 'best'"), std::string::npos)
+      << r.err;
+
   r = hoifit("silhouette --frobnicate 3", dir_);
   EXPECT_EQ(r.status, 2);
   EXPECT_NE(r.err.find("unknown option --frobnicate"), std::string::npos) << r.err;

@@ -48,6 +48,17 @@ std::string Args::str(const std::string& name, const std::string& fallback) cons
   return it == values_.end() ? fallback : it->second;
 }
 
+size_t Args::choice(const std::string& name, const std::vector<std::string>& values) const {
+  auto it = values_.find(name);
+  if (it == values_.end()) return 0;
+  for (size_t i = 0; i < values.size(); ++i)
+    if (it->second == values[i]) return i;
+  std::string list;
+  for (size_t i = 0; i < values.size(); ++i)
+    list += (i == 0 ? "" : i + 1 == values.size() ? " or " : ", ") + values[i];
+  throw bad_input("--" + name + " must be " + list + ", not '" + it->second + "'");
+}
+
 std::string Args::required(const std::string& name) const {
   auto it = values_.find(name);
   if (it == values_.end()) throw bad_input("missing required option --" + name);

@@ -18,6 +18,9 @@ class Args {
   bool has(const std::string& name) const;
   std::string str(const std::string& name, const std::string& fallback) const;
   std::string required(const std::string& name) const;
+  // The index in `values` of the option's value; values[0] when it is absent. Any other
+  // value is an error listing them: "--name must be a, b or c, not 'x'".
+  size_t choice(const std::string& name, const std::vector<std::string>& values) const;
   double number(const std::string& name, double fallback, double lo, double hi) const;
   long integer(const std::string& name, long fallback, long lo, long hi) const;
   std::vector<long> integer_list(const std::string& name, const std::vector<long>& fallback,

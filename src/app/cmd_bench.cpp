@@ -41,6 +41,8 @@ const char* kHelp = R"(usage: hoifit bench raster|search [options]
 Run `hoifit bench raster --help` or `hoifit bench search --help` for the options.
 )";
 
+const std::vector<std::string> kBenchBackends = {"both", "cpu", "vulkan"};
+
 const char* kRasterHelp = R"(usage: hoifit bench raster [--backend cpu|vulkan|both] [--batches 1,8,64,512]
                           [--min-seconds 1] [--device N] [--json FILE]
 Forward + backward (energies and vertex gradients) of a closed 2520-triangle mesh covering
@@ -75,9 +77,7 @@ Measure time_calls(Rasterizer& r, const RasterTestbed& tb, const RasterOptions& 
 }
 
 int bench_raster(const Args& args) {
-  const std::string backend = args.str("backend", "both");
-  if (backend != "cpu" && backend != "vulkan" && backend != "both")
-    throw bad_input("--backend must be cpu, vulkan or both");
+  const std::string backend = kBenchBackends[args.choice("backend", kBenchBackends)];
   const std::vector<long> batches = args.integer_list("batches", {1, 8, 64, 512}, 1, 65536);
   const double min_s = args.number("min-seconds", 1.0, 0.0, 3600.0);
   const int device = int(args.integer("device", -1, -1, 1 << 20));
@@ -197,9 +197,7 @@ std::vector<std::shared_ptr<const ArticulatedModel>> first_combinations(
 }
 
 int bench_search(const Args& args) {
-  const std::string backend = args.str("backend", "both");
-  if (backend != "cpu" && backend != "vulkan" && backend != "both")
-    throw bad_input("--backend must be cpu, vulkan or both, not '" + backend + "'");
+  const std::string backend = kBenchBackends[args.choice("backend", kBenchBackends)];
   const std::vector<long> combos = args.integer_list("combos", {1, 8, 32, 128}, 1, 100000);
   const uint32_t frames = uint32_t(args.integer("frames", 25, 3, 1000));
   const uint32_t mask_size = uint32_t(args.integer("mask-size", kSynthMaskSize, 1, kSynthMaskSize));

@@ -1,6 +1,7 @@
 // `hoifit eval OUT_DIR --data DATA_ROOT [--format md|csv|json] [--compare paper]`: the
 // paper's metrics of the results OUT_DIR/<video>/result.json against the ground truth of
 // DATA_ROOT/<category>/<video>/ (eval.hpp), printed as a table.
+#include <array>
 #include <cstdio>
 #include <filesystem>
 #include <nlohmann/json.hpp>
@@ -43,15 +44,9 @@ int cmd_eval(const std::vector<std::string>& argv) {
   if (args.positional().size() != 1) throw bad_input("expected one OUT_DIR (hoifit eval --help)");
   const std::filesystem::path out_dir = args.positional()[0];
   const std::filesystem::path data_root = args.required("data");
-  const std::string format = args.str("format", "md");
-  if (format != "md" && format != "csv" && format != "json") {
-    throw bad_input("--format must be md, csv or json, not '" + format + "'");
-  }
-  const std::string compare = args.str("compare", "");
-  if (args.has("compare") && compare != "paper") {
-    throw bad_input("--compare must be paper, not '" + compare + "'");
-  }
+  const std::string format = std::array{"md", "csv", "json"}[args.choice("format", {"md", "csv", "json"})];
   const bool compare_paper = args.has("compare");
+  args.choice("compare", {"paper"});  // its only value
 
   const Evaluation evaluation = evaluate_results(out_dir, data_root);
   if (format == "md") {

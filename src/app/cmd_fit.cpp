@@ -1,6 +1,7 @@
 // `hoifit fit` and `hoifit batch`: the combination search of one video or of a dataset.
 #include <unistd.h>
 
+#include <array>
 #include <atomic>
 #include <chrono>
 #include <csignal>
@@ -125,6 +126,8 @@ struct Common {
   Verbosity verbosity = Verbosity::Normal;
 };
 
+const std::vector<std::string> kBackends = {"auto", "vulkan", "cpu"};
+
 const std::set<std::string> kCommonOptions = {
     "cad",     "out",    "model", "part",      "hand",      "backend",   "device",
     "iters",   "lr",     "config", "weights",  "window",    "init",      "selection", "motion", "ground",
@@ -136,15 +139,8 @@ Common parse_common(const Args& args) {
   c.out = args.required("out");
   if (args.has("model")) c.search.model_id = args.str("model", "");
   if (args.has("part")) c.search.part = uint32_t(args.integer("part", 0, 0, 1000));
-  if (args.has("hand")) {
-    const std::string hand = args.str("hand", "");
-    if (hand != "left" && hand != "right") throw bad_input("--hand must be left or right");
-    c.search.hand = hand == "left" ? Hand::Left : Hand::Right;
-  }
-  c.backend = args.str("backend", "auto");
-  if (c.backend != "auto" && c.backend != "vulkan" && c.backend != "cpu") {
-    throw bad_input("--backend must be auto, vulkan or cpu, not '" + c.backend + "'");
-  }
+  if (args.has("hand")) c.search.hand = args.choice("hand", {"left", "right"}) == 0 ? Hand::Left : Hand::Right;
+  c.backend = kBackends[args.choice("backend", kBackends)];
   c.device = int(args.integer("device", -1, -1, 64));
   c.search.iterations = uint32_t(args.integer("iters", 200, 1, 100000));
   c.search.lr = args.number("lr", 0.05, 1e-9, 10.0);
@@ -154,36 +150,16 @@ Common parse_common(const Args& args) {
     Weights check = c.config.weights;  // reject bad overrides before any work
     apply_weight_overrides(check, c.weight_overrides);
   }
-  const std::string window = args.str("window", "auto");
-  if (window != "auto" && window != "gt") throw bad_input("--window must be auto or gt");
-  c.search.window = window == "gt" ? WindowMode::Gt : WindowMode::Auto;
-  const std::string init = args.str("init", "auto");
-  if (init != "auto" && init != "reference" && init != "gt") {
-    throw bad_input("--init must be auto, reference or gt");
-  }
-  c.search.init = init == "reference" ? InitMode::Reference
-                  : init == "gt"      ? InitMode::Truth
-                                      : InitMode::Auto;
-  const std::string selection = args.str("selection", "no-size");
-  if (selection != "no-size" && selection != "reference") {
-    throw bad_input("--selection must be no-size or reference");
-  }
-  c.search.size_in_selection = selection == "reference";
-  const std::string motion = args.str("motion", "reference");
-  if (motion != "steps" && motion != "reference") {
-    throw bad_input("--motion must be steps or reference");
-  }
-  c.search.motion_steps = motion == "steps";
-  const std::string ground = args.str("ground", "reference");
-  if (ground != "heels" && ground != "reference") {
-    throw bad_input("--ground must be heels or reference");
-  }
-  c.search.ground = ground == "heels" ? GroundMode::Heels : GroundMode::Reference;
-  const std::string depth = args.str("depth", "contact");
-  if (depth != "contact" && depth != "reference") {
-    throw bad_input("--depth must be contact or reference");
-  }
-  c.search.depth = depth == "reference" ? DepthMode::Reference : DepthMode::Contact;
+  // The first value of each choice is the default.
+  c.search.window = args.choice("window", {"auto", "gt"}) == 1 ? WindowMode::Gt : WindowMode::Auto;
+  c.search.init = std::array{InitMode::Auto, InitMode::Reference,
+                             InitMode::Truth}[args.choice("init", {"auto", "reference", "gt"})];
+  c.search.size_in_selection = args.choice("selection", {"no-size", "reference"}) == 1;
+  c.search.motion_steps = args.choice("motion", {"reference", "steps"}) == 1;
+  c.search.ground =
+      args.choice("ground", {"reference", "heels"}) == 1 ? GroundMode::Heels : GroundMode::Reference;
+  c.search.depth =
+      args.choice("depth", {"contact", "reference"}) == 1 ? DepthMode::Reference : DepthMode::Contact;
   if (args.has("focal")) c.search.focal = args.number("focal", 1000, 1.0, 1e6);
   c.search.threads = unsigned(args.integer("threads", 0, 0, 1024));
   c.search.mask_size = uint32_t(args.integer("mask-size", 0, 0, 4096));
@@ -492,10 +468,7 @@ int cmd_demo(const std::vector<std::string>& argv) {
   Common common;
   common.out = out / "results";
   common.cad = out / "data" / "cad";
-  common.backend = args.str("backend", "auto");
-  if (common.backend != "auto" && common.backend != "vulkan" && common.backend != "cpu") {
-    throw bad_input("--backend must be auto, vulkan or cpu, not '" + common.backend + "'");
-  }
+  common.backend = kBackends[args.choice("backend", kBackends)];
   common.device = int(args.integer("device", -1, -1, 64));
   common.search.iterations = uint32_t(args.integer("iters", 100, 1, 100000));
   common.search.mask_size = uint32_t(args.integer("mask-size", 128, 1, 4096));

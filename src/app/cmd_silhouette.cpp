@@ -51,8 +51,7 @@ int cmd_silhouette(const std::vector<std::string>& argv) {
   if (!args.has("cx") || !args.has("cy")) throw bad_input("missing required option --cx/--cy");
   RasterOptions options;
   options.sigma = float(args.number("sigma", 1e-4, 1e-12, 1e3));
-  const std::string loss = args.str("loss", "mask");
-  if (loss != "mask" && loss != "mse") throw bad_input("--loss must be mask or mse");
+  const bool mse = args.choice("loss", {"mask", "mse"}) == 1;
 
   const ObjMesh mesh = read_obj(mesh_path);
   auto scene = std::make_shared<RasterScene>();
@@ -69,7 +68,7 @@ int cmd_silhouette(const std::vector<std::string>& argv) {
     expect_shape(arr, {height, width}, target);
     require_finite(arr, target);
     scene->masks.push_back(arr.as<float>());
-    options.loss = loss == "mse" ? LossKind::Mse : LossKind::Mask;
+    options.loss = mse ? LossKind::Mse : LossKind::Mask;
   } else {
     options.loss = LossKind::None;
     options.gradients = false;

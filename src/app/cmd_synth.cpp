@@ -35,13 +35,7 @@ int cmd_synth(const std::vector<std::string>& argv) {
   }
   const std::filesystem::path out = args.required("out");
   SynthOptions options;
-  const std::string preset = args.str("preset", "d3d");
-  if (preset == "clean")
-    options.preset = SynthPreset::Clean;
-  else if (preset == "d3d")
-    options.preset = SynthPreset::D3d;
-  else
-    throw bad_input("--preset must be clean or d3d, not '" + preset + "'");
+  options.preset = args.choice("preset", {"d3d", "clean"}) == 1 ? SynthPreset::Clean : SynthPreset::D3d;
   const std::string list = args.str("categories", "all");
   if (list != "all") {
     std::stringstream stream(list);

@@ -500,13 +500,16 @@ FitResult fit_video(const Video& input_video,
     final_total[c] = results[i].total;
   }
 
-  // Ranking.
+  // Ranking, by the selection energy (with or without the size prior, as asked).
+  const auto selection = [&](std::size_t c) {
+    return final_terms[c]->selection(options.size_in_selection);
+  };
   std::vector<std::size_t> order(C);
   std::iota(order.begin(), order.end(), 0);
   std::stable_sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) {
     if (failed[a] != failed[b]) return !failed[a];
     if (failed[a]) return false;
-    return final_terms[a]->selection(options.size_in_selection) < final_terms[b]->selection(options.size_in_selection);
+    return selection(a) < selection(b);
   });
   if (failed[order[0]]) {
     throw internal_error("every combination failed (" + failure[order[0]] + ")");
@@ -527,7 +530,7 @@ FitResult fit_video(const Video& input_video,
     r.failed = failed[c];
     r.failure = failure[c];
     if (!failed[c]) {
-      r.selection_energy = final_terms[c]->selection(options.size_in_selection);
+      r.selection_energy = selection(c);
       r.total_energy = final_total[c];
       for (const auto& [name, value] : term_list(*final_terms[c])) r.terms[name] = value;
     }
@@ -541,7 +544,7 @@ FitResult fit_video(const Video& input_video,
   result.part = combo.part;
   result.hand = combo.hand;
   result.contact_vertex = combo.contact_vertex;
-  result.energy = final_terms[best]->selection(options.size_in_selection);
+  result.energy = selection(best);
   std::array<double, 6> r6;
   std::copy_n(p.begin() + P::kR6, 6, r6.begin());
   result.rotation = rotation_from_6d(r6);
