@@ -6,14 +6,19 @@
 // Stage 3: per (tile, item), forward and backward of the soft silhouette.
 //
 // The 32 lanes of a 16 x 16 tile each own one column of 8 pixels; lanes 8k..8k+7 cover an
-// 8 x 8 block. The tile's faces are staged 32 at a time in shared memory, with their
-// distance constants (kernels: face_geom); each subgroup then lists the staged faces that
-// touch its pixels (list_faces) and loops over that list only. A branch that skips a face
-// would not do: lavapipe runs both sides of a branch, uniform or not, with lanes masked
-// (measured: `if (misses) continue` saved 4 %), but a loop ends when all its lanes do, so
-// a subgroup of 8 (lavapipe) pays for the faces of its 8 x 8 block, not of the tile (1.9x
-// fewer pixel-face pairs on the benchmark mesh). On a GPU with 32-lane subgroups the list
-// is the tile's.
+// 8 x 8 block. The tile's faces are staged 32 at a time in shared memory (their projected
+// vertices); each subgroup then lists the staged faces that touch its pixels (list_faces)
+// and loops over that list only, every lane computing the face's distance constants
+// (kernels: face_geom). A branch that skips a face would not do: lavapipe runs both sides
+// of a branch, uniform or not, with lanes masked (measured: `if (misses) continue` saved
+// 4 %), but a loop ends when all its lanes do, so a subgroup of 8 (lavapipe) pays for the
+// faces of its 8 x 8 block, not of the tile (1.9x fewer pixel-face pairs on the benchmark
+// mesh). On a GPU with 32-lane subgroups the list is the tile's.
+// What costs on lavapipe (Mesa 22.3, profiled with perf on the JIT code): a load from shared
+// memory inside the face loop is a scalar loop over the 8 lanes that tests each lane's mask
+// and goes through memory, whatever the address (so the staged data is two loads per face,
+// not 14 values), and a subgroupAdd is such a loop too (the backward's 6 per face take
+// ~10 % of the time); arithmetic is about a quarter of the samples.
 // Forward: each pixel multiplies (1 - D_j) over the tile's faces in face order
 // (signed_distance2, soft_probability); then the loss per pixel (pixel_loss) and the
 // tile's energy, summed in lane order.
@@ -35,8 +40,7 @@ layout(std430, binding = 7) writeonly buffer Silhouette { float silhouette[]; };
 
 const uint PIX = 8u;            // pixels per lane
 const uint MAX_SUBGROUPS = 8u;  // the host requires a subgroup size >= 4
-shared vec2 s_v0[32];
-shared vec2 s_v1[32];
+shared vec4 s_v01[32];  // (p0, p1)
 shared vec2 s_v2[32];
 shared ivec4 s_rect[32];
 shared float s_energy[32];
@@ -49,8 +53,7 @@ uint stage_faces(uint bin_base, uint count, uint start, uint item) {
   uint lane = gl_LocalInvocationID.x;
   if (start + lane < count) {
     FaceData fd = faces[item * P.face_stride + bins[bin_base + start + lane]];
-    s_v0[lane] = fd.p0;
-    s_v1[lane] = fd.p1;
+    s_v01[lane] = vec4(fd.p0, fd.p1);
     s_v2[lane] = fd.p2;
     s_rect[lane] = ivec4(fd.rect_min, fd.rect_max);
   }
@@ -61,7 +64,10 @@ uint stage_faces(uint bin_base, uint count, uint start, uint item) {
 // The distance constants of staged face j, computed by every lane: cheaper on lavapipe than
 // loading them (a load from shared memory is a loop over the lanes there, ~35 % of the
 // forward's time with 14 loaded values per face; 6 now).
-FaceGeom staged(uint j) { return face_geom(s_v0[j], s_v1[j], s_v2[j]); }
+FaceGeom staged(uint j) {
+  vec4 v01 = s_v01[j];
+  return face_geom(v01.xy, v01.zw, s_v2[j]);
+}
 
 bool misses(ivec4 r, ivec4 block) {
   return r.x > block.z || r.z < block.x || r.y > block.w || r.w < block.y;
