@@ -12,6 +12,7 @@ PACKAGES=(
   libglm-dev libeigen3-dev libopenimageio-dev libstb-dev nlohmann-json3-dev
   libgtest-dev libmeshoptimizer-dev libtinyxml2-dev
   clang libclang-rt-14-dev
+  jq
 )
 
 missing=()
