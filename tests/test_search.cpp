@@ -15,6 +15,7 @@
 #include <fstream>
 #include <iterator>
 #include <map>
+#include <set>
 
 #include "hoifit/cad.hpp"
 #include "hoifit/energy.hpp"
@@ -242,10 +243,10 @@ TEST(SearchFit, CleanVideoWithTheTrueModelIsRecovered) {
 
 // The model choice: on a clean video per category (8 frames, 128 px masks, the hand
 // given to halve the combinations; every model, part and contact vertex searched), the
-// chosen model is the true one, by a margin: the true model's best selection energy is
-// below 0.9x every other model's best. The scene draws its object at 0.9-1.1x its model's
-// designed size per axis (synth_model_size_cm), so proportions and part layout tell the
-// models apart; the size prior is left out of the ranking (SearchOptions::size_in_selection).
+// chosen model is the true one, by a margin: the true model's lowest mask term (what
+// chooses the model, SearchOptions::selection) is below 0.9x every other model's lowest.
+// The scene draws its object at 0.9-1.1x its model's designed size per axis
+// (synth_model_size_cm), so proportions and part layout tell the models apart.
 TEST(SearchFit, SearchOverAllModelsPicksTheTrueOne) {
   for (const char* category : {"refrigerator", "microwave", "storage_prismatic", "laptop"}) {
     SCOPED_TRACE(category);
@@ -254,15 +255,18 @@ TEST(SearchFit, SearchOverAllModelsPicksTheTrueOne) {
     o.hand = s.scene.hand;
     auto rasterizer = make_cpu_rasterizer(2);
     const FitResult r = fit_video(s.video, s.models, *rasterizer, o);
-    std::map<std::string, double> best;  // per model: its lowest selection energy
+    std::map<std::string, double> best, best_selection;  // per model: lowest mask, selection
     for (const CombinationResult& c : r.combinations) {
       if (c.failed || !c.selection_energy) continue;
-      auto [it, fresh] = best.emplace(c.cad_id, *c.selection_energy);
-      if (!fresh) it->second = std::min(it->second, *c.selection_energy);
+      auto [it, fresh] = best.emplace(c.cad_id, c.terms.at("mask"));
+      if (!fresh) it->second = std::min(it->second, c.terms.at("mask"));
+      auto [jt, fresh2] = best_selection.emplace(c.cad_id, *c.selection_energy);
+      if (!fresh2) jt->second = std::min(jt->second, *c.selection_energy);
     }
     ASSERT_EQ(best.size(), s.models.size());
     std::string line;
-    for (const auto& [id, e] : best) line += " " + id + ":" + std::to_string(e);
+    for (const auto& [id, e] : best)
+      line += " " + id + ": mask " + std::to_string(e) + " selection " + std::to_string(best_selection.at(id));
     std::printf("[ info ] %s: truth %s, chosen %s;%s\n", category, s.truth->id.c_str(),
                 r.cad_id.c_str(), line.c_str());
     EXPECT_EQ(r.cad_id, s.truth->id);
@@ -272,6 +276,71 @@ TEST(SearchFit, SearchOverAllModelsPicksTheTrueOne) {
         EXPECT_LT(best.at(s.truth->id), 0.9 * e) << id;
       }
     }
+  }
+}
+
+// The ranking modes on one short fit of every model: model-by-mask orders the models by the
+// lowest mask term of their combinations and, within a model, by the selection energy
+// without the size term; no-size and reference order all combinations by that energy
+// (reference with the size term). The fits are the same whatever the mode.
+TEST(SearchSelection, RankingModes) {
+  SynthVideo s("microwave", SynthPreset::Clean, 4, 5);
+  SearchOptions o = quick_options(32, 4);
+  o.hand = s.scene.hand;
+  auto cpu = make_cpu_rasterizer(2);
+  std::map<SelectionMode, FitResult> results;
+  for (SelectionMode mode : {SelectionMode::ModelByMask, SelectionMode::NoSize, SelectionMode::Reference}) {
+    o.selection = mode;
+    results.emplace(mode, fit_video(s.video, s.models, *cpu, o));
+  }
+  const auto selection = [](const CombinationResult& c, bool with_size) {
+    double e = 0;
+    for (const auto& [name, value] : c.terms) {
+      const double w = name == "contact" || name == "facing" ? 0.3 : 1.0;
+      if (name != "center" && name != "aspect" && (with_size || name != "size")) e += w * value;
+    }
+    return e;
+  };
+  for (auto& [mode, r] : results) {
+    SCOPED_TRACE(int(mode));
+    ASSERT_GT(r.combinations.size(), 2u);
+    EXPECT_EQ(nlohmann::json::parse(r.settings_json).at("selection"),
+              mode == SelectionMode::ModelByMask ? "model-by-mask"
+              : mode == SelectionMode::NoSize    ? "no-size"
+                                                 : "reference");
+    std::map<std::string, double> lowest_mask;
+    for (const CombinationResult& c : r.combinations) {
+      auto [it, fresh] = lowest_mask.emplace(c.cad_id, c.terms.at("mask"));
+      if (!fresh) it->second = std::min(it->second, c.terms.at("mask"));
+    }
+    ASSERT_GT(lowest_mask.size(), 1u);
+    for (std::size_t i = 0; i + 1 < r.combinations.size(); ++i) {
+      const CombinationResult& a = r.combinations[i];
+      const CombinationResult& b = r.combinations[i + 1];
+      const bool with_size = mode == SelectionMode::Reference;
+      EXPECT_NEAR(*a.selection_energy, selection(a, with_size), 1e-12 + 1e-9 * *a.selection_energy);
+      if (mode == SelectionMode::ModelByMask && a.cad_id != b.cad_id) {
+        EXPECT_LT(lowest_mask.at(a.cad_id), lowest_mask.at(b.cad_id)) << i;
+      } else {
+        EXPECT_LE(*a.selection_energy, *b.selection_energy) << i;
+      }
+    }
+    // model-by-mask: each model's combinations are together, the models by lowest mask.
+    if (mode == SelectionMode::ModelByMask) {
+      std::set<std::string> done;
+      for (std::size_t i = 0; i < r.combinations.size(); ++i) {
+        const std::string& id = r.combinations[i].cad_id;
+        if (i > 0 && r.combinations[i - 1].cad_id != id) {
+          EXPECT_TRUE(done.insert(r.combinations[i - 1].cad_id).second);
+        }
+        EXPECT_FALSE(done.count(id)) << id;
+      }
+      auto best = std::min_element(lowest_mask.begin(), lowest_mask.end(),
+                                   [](const auto& x, const auto& y) { return x.second < y.second; });
+      EXPECT_EQ(r.cad_id, best->first);
+    }
+    // The same fits: each combination's terms are the same in every mode.
+    EXPECT_EQ(r.combinations.size(), results.begin()->second.combinations.size());
   }
 }
 

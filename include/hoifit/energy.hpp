@@ -38,7 +38,7 @@
 //
 // selection = mask + 0.3 contact + depth + range + smooth + pitch + roll + size + 0.3 facing
 // (weighted; centre and human excluded), the reference's final_loss; the search leaves size
-// out by default (SearchOptions::size_in_selection). Every term is computed
+// out by default (SearchOptions::selection). Every term is computed
 // at every evaluation; the iteration windows only decide which enter `total` and the gradient.
 #pragma once
 #include <array>
@@ -76,7 +76,7 @@ struct Combination {
 struct TermValues {
   double mask = 0, facing = 0, contact = 0, center = 0, range = 0, depth = 0, pitch = 0,
          roll = 0, smooth = 0, size = 0, aspect = 0;
-  // with_size false: without the size term (SearchOptions::size_in_selection).
+  // with_size false: without the size term (SearchOptions::selection).
   double selection(bool with_size = true) const {
     return mask + 0.3 * contact + depth + range + smooth + pitch + roll +
            (with_size ? size : 0.0) + 0.3 * facing;

@@ -27,7 +27,9 @@
 //                      "selection_energy" (null when failed), "total_energy",
 //                      "terms": {"mask": .., "contact": .., ...} (weighted, final iteration),
 //                      "failed": false, "failure": "<why>" (only when failed)} ... ]
-//                   sorted by selection energy, failed ones last; [0] is the chosen one,
+//                   in ranking order (settings.selection: by selection energy, with
+//                   model-by-mask first by the model's lowest mask term), failed ones last;
+//                   [0] is the chosen one,
 //   "energy_curve": [selection energy of the chosen combination per iteration],
 //   "timing": {"seconds": .., "iterations": N, "combinations": C, "frames": T,
 //              "peak_rss_mb": ..},
@@ -35,7 +37,7 @@
 //                (the blur annealed to, NDC^2; == sigma when not annealed),
 //                "sigma_anneal_iterations": [begin, end], "mask_size": 256 (as fitted),
 //                "iterations": 200, "lr": 0.05, "init": "auto" | "reference" | "gt",
-//                "selection": "no-size" | "reference", "motion": "steps" | "reference",
+//                "selection": "model-by-mask" | "no-size" | "reference", "motion": "steps" | "reference",
 //                "ground": "heels" | "reference",
 //                "window": "auto" | "gt", "window_how": "..", "depth": "contact" |
 //                "reference", "focal_px": .., "hoifit_version": "0.1.0"}

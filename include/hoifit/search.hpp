@@ -7,7 +7,8 @@
 // Interaction frames (the window the human-object terms use):
 //   gt    the reference's rule on jointstate.txt (gt_interaction_frames);
 //   auto  inferred from the inputs (infer_interaction_frames): frame pairs where the object
-//         mask changes by more than the video's noise level while a palm is near the mask.
+//         mask changes by more than the video's noise level while a palm is near the mask,
+//         as one run of frames (gaps of up to 3 frames filled, the longest run kept).
 // Initialisation:
 //   reference  identity rotation, (0, 0, 250) cm, motion 0, s = ratio = extent * size guess
 //              (laptop 5, fridge 100, the reference's small fridge 10797: 20, else 50);
@@ -34,6 +35,7 @@
 namespace hoifit {
 
 enum class WindowMode { Auto, Gt };
+enum class SelectionMode { ModelByMask, NoSize, Reference };
 enum class InitMode { Auto, Reference, Truth };
 
 struct SearchProgress {
@@ -68,13 +70,25 @@ struct SearchOptions {
   // The default, 0.05 px^2 from half to three quarters of the iterations, was chosen on clean
   // videos with the true model given (4 categories, 12 frames, 128 px; issue 5's note): the
   // dimension errors fell 1.3-3x, the location errors 1.2-1.6x.
-  // The selection energy that ranks the combinations (TermValues::selection). false (the
-  // default): the reference's final_loss without its size term; true: the reference's. The
-  // size term is a prior on the object's absolute size (ReLU(m - 0.1)^2: smaller is better)
-  // that says nothing about which model it is, and in the ranking it favours whichever model
-  // was fitted smaller: on clean synthetic videos (true part, 128 px; issue 5's note) it
-  // chose a wrong laptop whose mask term was 1.3x the true one's.
-  bool size_in_selection = false;
+  // How the combinations are ranked (TermValues::selection is the reference's final_loss).
+  //   ModelByMask (default): the model is the one whose combinations reach the lowest mask
+  //     term; among its combinations (part, hand, contact vertex) the lowest selection
+  //     energy without the size term wins. Ranking: the models by their lowest mask term,
+  //     within a model by that selection energy. The mask term is the evidence about which
+  //     model it is; the human-object terms (facing, contact, depth) and the smoothness
+  //     measure how plausible a pose is, which every model's fit reaches about alike, so in
+  //     a sum they add noise to the model choice: on the 9 benchmark videos
+  //     (bench-accuracy.sh --videos 1, 128 px) the true model's lowest mask term was below
+  //     the best wrong model's by a wider margin than its selection energy in 7 of 9, and
+  //     the sum chose a wrong laptop (0.3 facing and smoothness outweighing a 2 % lower
+  //     mask term) where the mask chose right.
+  //   NoSize: the selection energy without its size term, over all combinations.
+  //   Reference: the reference's selection energy. Its size term is a prior on the object's
+  //     absolute size (ReLU(m - 0.1)^2: smaller is better) that says nothing about which
+  //     model it is, and in the ranking it favours whichever model was fitted smaller: on
+  //     clean synthetic videos (true part, 128 px; issue 5's note) it chose a wrong laptop
+  //     whose mask term was 1.3x the true one's.
+  SelectionMode selection = SelectionMode::ModelByMask;
   // The part motion outside the interaction window as steps from the window's ends
   // (FitProblem::motion_steps; false, the default: the reference's free per-frame values).
   // Off by default because it measured mixed (d3d preset, true model given, 4 videos,

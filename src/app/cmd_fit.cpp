@@ -51,9 +51,11 @@ include/hoifit/result.hpp).
   --window W        auto (default: inferred from masks and palms) or gt (jointstate.txt)
   --init I          auto (default: from the person and the masks), reference, or gt (a
                     diagnostic: the true model and part start at the ground truth)
-  --selection S     how combinations are ranked: no-size (default: the reference's
-                    selection energy without its size prior, which favours whichever model
-                    was fitted smaller) or reference
+  --selection S     how combinations are ranked: model-by-mask (default: the model whose
+                    combinations reach the lowest mask term, then within it the reference's
+                    selection energy without its size prior), no-size (that energy over all
+                    combinations) or reference (the reference's selection energy, whose size
+                    prior favours whichever model was fitted smaller)
   --motion M        reference (default: free per-frame values) or steps (outside the
                     interaction window the part motion is optimised as steps from the
                     window's ends: the part holds where the hand left it unless the mask
@@ -154,7 +156,8 @@ Common parse_common(const Args& args) {
   c.search.window = args.choice("window", {"auto", "gt"}) == 1 ? WindowMode::Gt : WindowMode::Auto;
   c.search.init = std::array{InitMode::Auto, InitMode::Reference,
                              InitMode::Truth}[args.choice("init", {"auto", "reference", "gt"})];
-  c.search.size_in_selection = args.choice("selection", {"no-size", "reference"}) == 1;
+  c.search.selection = std::array{SelectionMode::ModelByMask, SelectionMode::NoSize, SelectionMode::Reference}
+      [args.choice("selection", {"model-by-mask", "no-size", "reference"})];
   c.search.motion_steps = args.choice("motion", {"reference", "steps"}) == 1;
   c.search.ground =
       args.choice("ground", {"reference", "heels"}) == 1 ? GroundMode::Heels : GroundMode::Reference;

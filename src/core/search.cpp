@@ -63,6 +63,12 @@ struct Adam {
   }
 };
 
+std::string selection_name(SelectionMode mode) {
+  return mode == SelectionMode::ModelByMask ? "model-by-mask"
+         : mode == SelectionMode::NoSize    ? "no-size"
+                                            : "reference";
+}
+
 std::string init_name(InitMode mode) {
   return mode == InitMode::Auto ? "auto" : mode == InitMode::Reference ? "reference" : "gt";
 }
@@ -172,7 +178,30 @@ InferredWindow infer_interaction_frames(const Video& video, const HumanTrack& hu
     }
     out.how += frames.empty() ? "; none: no window" : "; none: frames with a palm near the mask";
   }
-  out.frames.assign(frames.begin(), frames.end());
+  // One interaction: the frames found, with gaps of up to 3 frames filled, and of the runs
+  // that leaves the longest (the first of equals). A D3D-HOI video shows one opening or
+  // closing; a frame apart from it is mask noise next to a palm, and there the contact term
+  // would pull the part to a hand that does not touch it (a benchmark oven's door opened
+  // 20 degrees at frame 0 for a spurious window frame 0). Measured on the 9 benchmark videos
+  // (bench-accuracy.sh --videos 1): mean Jaccard overlap with the truth's window 0.596 ->
+  // 0.646, the oven's spurious frames 0, 1 and 35 gone.
+  if (!frames.empty()) {
+    const std::vector<uint32_t> found(frames.begin(), frames.end());
+    constexpr uint32_t kGap = 3;
+    uint32_t best_first = found[0], best_last = found[0], first = found[0];
+    for (std::size_t i = 1; i <= found.size(); ++i) {
+      if (i < found.size() && found[i] - found[i - 1] <= kGap + 1) continue;
+      if (found[i - 1] - first > best_last - best_first) best_first = first, best_last = found[i - 1];
+      if (i < found.size()) first = found[i];
+    }
+    if (best_first != found.front() || best_last != found.back() ||
+        found.size() != best_last - best_first + 1) {
+      std::snprintf(text, sizeof text, "; kept the longest run, gaps of up to %u filled: %u-%u",
+                    kGap, best_first, best_last);
+      out.how += text;
+    }
+    for (uint32_t t = best_first; t <= best_last; ++t) out.frames.push_back(t);
+  }
   return out;
 }
 
@@ -431,6 +460,7 @@ FitResult fit_video(const Video& input_video,
   std::vector<bool> failed(C, false);
   std::vector<std::string> failure(C);
   std::vector<std::vector<double>> curves(C);
+  const bool with_size = options.selection == SelectionMode::Reference;
   const uint32_t step_size = std::max<uint32_t>(1, uint32_t(0.75 * options.iterations));
 
   auto run = [&](uint32_t iteration, bool gradients) {
@@ -469,7 +499,7 @@ FitResult fit_video(const Video& input_video,
         failure[c] = "non-finite energy or gradient at iteration " + std::to_string(iteration);
         continue;
       }
-      curves[c].push_back(results[i].terms.selection(options.size_in_selection));
+      curves[c].push_back(results[i].terms.selection(with_size));
       best = std::min(best, results[i].total);
       adam[c].step(params[c], results[i].grad, lr);
     }
@@ -500,15 +530,24 @@ FitResult fit_video(const Video& input_video,
     final_total[c] = results[i].total;
   }
 
-  // Ranking, by the selection energy (with or without the size prior, as asked).
-  const auto selection = [&](std::size_t c) {
-    return final_terms[c]->selection(options.size_in_selection);
-  };
+  // Ranking (SearchOptions::selection): by the selection energy, with ModelByMask first by
+  // the lowest mask term its model's combinations reach.
+  const auto selection = [&](std::size_t c) { return final_terms[c]->selection(with_size); };
+  std::vector<double> model_mask(models.size(), std::numeric_limits<double>::infinity());
+  for (std::size_t c = 0; c < C; ++c) {
+    if (!failed[c]) model_mask[combos[c].model] = std::min(model_mask[combos[c].model], final_terms[c]->mask);
+  }
+  const bool by_mask = options.selection == SelectionMode::ModelByMask;
   std::vector<std::size_t> order(C);
   std::iota(order.begin(), order.end(), 0);
   std::stable_sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) {
     if (failed[a] != failed[b]) return !failed[a];
     if (failed[a]) return false;
+    const std::size_t ma = combos[a].model, mb = combos[b].model;
+    if (by_mask && ma != mb) {
+      if (model_mask[ma] != model_mask[mb]) return model_mask[ma] < model_mask[mb];
+      return ma < mb;
+    }
     return selection(a) < selection(b);
   });
   if (failed[order[0]]) {
@@ -586,7 +625,7 @@ FitResult fit_video(const Video& input_video,
   settings["iterations"] = options.iterations;
   settings["lr"] = options.lr;
   settings["init"] = init_name(options.init);
-  settings["selection"] = options.size_in_selection ? "reference" : "no-size";
+  settings["selection"] = selection_name(options.selection);
   settings["motion"] = options.motion_steps ? "steps" : "reference";
   settings["ground"] = options.ground == GroundMode::Heels ? "heels" : "reference";
   settings["window"] = window_name(options.window);
