@@ -14,8 +14,8 @@ std::unique_ptr<Rasterizer> make_rasterizer(const std::string& backend, int devi
   if (backend == "auto") {
     try {
       // Unless a device was asked for, a CPU implementation of Vulkan (lavapipe) is passed
-      // over: the CPU path computes the same thing ~12x faster on the same cores (README's
-      // throughput table: 880 against 75 frame evaluations per second).
+      // over: the CPU path computes the same thing ~8x faster on the same cores (README's
+      // throughput table: 932 against 121 frame evaluations per second).
       const bool asked = device >= 0 || std::getenv("HOIFIT_DEVICE") != nullptr;
       if (!asked) {
         for (const vk::DeviceInfo& d : vk::list_devices(-1)) {
