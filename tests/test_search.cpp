@@ -503,6 +503,36 @@ TEST(SearchDeterminism, SameInputSameOutputBitForBit) {
   EXPECT_EQ(a.part_motion, b.part_motion);
 }
 
+// The inferred window is one run: a mask change next to a palm far from the main one is
+// dropped, and a short gap inside it is filled. A 32 x 32 mask whose square grows at frames
+// 0-1 (spurious), at 6-8 and at 10-13 (frame 9 left out: still on both sides), the palms on the
+// square's edge in every frame.
+TEST(SearchWindow, InferredWindowIsOneRun) {
+  const uint32_t T = 16, size = 32;
+  Video v;
+  v.width = v.height = 64;
+  v.mask_size = int(size);
+  v.body.vertex_count = 2;
+  v.body.left_palm = 0;
+  v.body.right_palm = 1;
+  v.frames.resize(T);
+  int side = 8;
+  for (uint32_t t = 0; t < T; ++t) {
+    if (t == 1 || (t >= 7 && t <= 8) || (t >= 11 && t <= 13)) side += 2;
+    std::vector<float> mask(size * size, 0.0f);
+    for (int y = 4; y < 4 + side; ++y)
+      for (int x = 4; x < 4 + side; ++x) mask[std::size_t(y) * size + x] = 1.0f;
+    v.masks.push_back(mask);
+    HumanFrame h;
+    const float edge = float(4 + side) * 2.0f;  // full-resolution pixels (64 / 32 = 2x)
+    h.vertices_2d = {{edge, 12.0f}, {edge, 16.0f}};
+    v.humans.push_back(h);
+  }
+  const InferredWindow w = infer_interaction_frames(v, HumanTrack{});
+  EXPECT_EQ(w.frames, (std::vector<uint32_t>{6, 7, 8, 9, 10, 11, 12, 13})) << w.how;
+  EXPECT_NE(w.how.find("longest run"), std::string::npos) << w.how;
+}
+
 TEST(SearchWindow, GtWindowNeedsJointstateAndAutoIsInferred) {
   SynthVideo s("dishwasher", SynthPreset::D3d, 12, 7);
   const HumanTrack human = fit_human(s.video, (*s.video.focal())[0], (*s.video.focal())[1]);
