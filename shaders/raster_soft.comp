@@ -12,12 +12,13 @@
 // (kernels: face_geom). A branch that skips a face would not do: lavapipe runs both sides
 // of a branch, uniform or not, with lanes masked (measured: `if (misses) continue` saved
 // 4 %), but a loop ends when all its lanes do, so a subgroup of 8 (lavapipe) pays for the
-// faces of its 8 x 8 block, not of the tile (1.9x fewer pixel-face pairs on the benchmark
-// mesh). On a GPU with 32-lane subgroups the list is the tile's.
+// faces of its 8 x 8 block, not of the tile (an estimated 1.9x fewer pixel-face pairs on
+// the benchmark mesh, from its faces' box sizes). On a GPU with 32-lane subgroups the list
+// is the tile's.
 // What costs on lavapipe (Mesa 22.3, profiled with perf on the JIT code): a load from shared
 // memory inside the face loop is a scalar loop over the 8 lanes that tests each lane's mask
-// and goes through memory, whatever the address (so the staged data is two loads per face,
-// not 14 values), and a subgroupAdd is such a loop too (the backward's 6 per face take
+// and goes through memory, whatever the address (so a face in the list costs its list entry
+// and two loads, not 14 values), and a subgroupAdd is such a loop too (the backward's 6 per face take
 // ~10 % of the time); arithmetic is about a quarter of the samples.
 // Forward: each pixel multiplies (1 - D_j) over the tile's faces in face order
 // (signed_distance2, soft_probability); then the loss per pixel (pixel_loss) and the

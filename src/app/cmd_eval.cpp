@@ -1,7 +1,6 @@
 // `hoifit eval OUT_DIR --data DATA_ROOT [--format md|csv|json] [--compare paper]`: the
 // paper's metrics of the results OUT_DIR/<video>/result.json against the ground truth of
 // DATA_ROOT/<category>/<video>/ (eval.hpp), printed as a table.
-#include <array>
 #include <cstdio>
 #include <filesystem>
 #include <nlohmann/json.hpp>
@@ -44,7 +43,8 @@ int cmd_eval(const std::vector<std::string>& argv) {
   if (args.positional().size() != 1) throw bad_input("expected one OUT_DIR (hoifit eval --help)");
   const std::filesystem::path out_dir = args.positional()[0];
   const std::filesystem::path data_root = args.required("data");
-  const std::string format = std::array{"md", "csv", "json"}[args.choice("format", {"md", "csv", "json"})];
+  const std::vector<std::string> formats = {"md", "csv", "json"};
+  const std::string format = formats[args.choice("format", formats)];
   const bool compare_paper = args.has("compare");
   args.choice("compare", {"paper"});  // its only value
 

@@ -141,7 +141,9 @@ Common parse_common(const Args& args) {
   c.out = args.required("out");
   if (args.has("model")) c.search.model_id = args.str("model", "");
   if (args.has("part")) c.search.part = uint32_t(args.integer("part", 0, 0, 1000));
-  if (args.has("hand")) c.search.hand = args.choice("hand", {"left", "right"}) == 0 ? Hand::Left : Hand::Right;
+  if (args.has("hand")) {
+    c.search.hand = args.choice("hand", {"left", "right"}) == 0 ? Hand::Left : Hand::Right;
+  }
   c.backend = kBackends[args.choice("backend", kBackends)];
   c.device = int(args.integer("device", -1, -1, 64));
   c.search.iterations = uint32_t(args.integer("iters", 200, 1, 100000));
@@ -156,8 +158,9 @@ Common parse_common(const Args& args) {
   c.search.window = args.choice("window", {"auto", "gt"}) == 1 ? WindowMode::Gt : WindowMode::Auto;
   c.search.init = std::array{InitMode::Auto, InitMode::Reference,
                              InitMode::Truth}[args.choice("init", {"auto", "reference", "gt"})];
-  c.search.selection = std::array{SelectionMode::ModelByMask, SelectionMode::NoSize, SelectionMode::Reference}
-      [args.choice("selection", {"model-by-mask", "no-size", "reference"})];
+  c.search.selection =
+      std::array{SelectionMode::ModelByMask, SelectionMode::NoSize, SelectionMode::Reference}
+          [args.choice("selection", {"model-by-mask", "no-size", "reference"})];
   c.search.motion_steps = args.choice("motion", {"reference", "steps"}) == 1;
   c.search.ground =
       args.choice("ground", {"reference", "heels"}) == 1 ? GroundMode::Heels : GroundMode::Reference;

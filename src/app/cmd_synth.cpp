@@ -35,7 +35,8 @@ int cmd_synth(const std::vector<std::string>& argv) {
   }
   const std::filesystem::path out = args.required("out");
   SynthOptions options;
-  options.preset = args.choice("preset", {"d3d", "clean"}) == 1 ? SynthPreset::Clean : SynthPreset::D3d;
+  options.preset =
+      args.choice("preset", {"d3d", "clean"}) == 1 ? SynthPreset::Clean : SynthPreset::D3d;
   const std::string list = args.str("categories", "all");
   if (list != "all") {
     std::stringstream stream(list);

@@ -535,7 +535,8 @@ FitResult fit_video(const Video& input_video,
   const auto selection = [&](std::size_t c) { return final_terms[c]->selection(with_size); };
   std::vector<double> model_mask(models.size(), std::numeric_limits<double>::infinity());
   for (std::size_t c = 0; c < C; ++c) {
-    if (!failed[c]) model_mask[combos[c].model] = std::min(model_mask[combos[c].model], final_terms[c]->mask);
+    double& m = model_mask[combos[c].model];
+    if (!failed[c]) m = std::min(m, final_terms[c]->mask);
   }
   const bool by_mask = options.selection == SelectionMode::ModelByMask;
   std::vector<std::size_t> order(C);
