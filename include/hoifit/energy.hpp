@@ -87,6 +87,9 @@ std::vector<std::pair<std::string, double>> term_list(const TermValues& terms);
 
 // Everything about a video that stays fixed while the combinations are optimised.
 enum class DepthMode { Contact, Reference };
+// Its names (hoifit fit --depth, result.json's settings), in enum order; the first is the
+// default.
+inline const std::vector<std::string> kDepthNames = {"contact", "reference"};
 
 struct FitProblem {
   std::string category;

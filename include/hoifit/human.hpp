@@ -12,6 +12,7 @@
 #pragma once
 #include <array>
 #include <optional>
+#include <string>
 #include <vector>
 
 #include "hoifit/pose.hpp"
@@ -33,7 +34,10 @@ struct HumanTrack {
 // ankles are ~8 cm above the floor, so the normal leans back ~15 degrees from the floor's
 // (measured on the synthetic mannequin, whose joints sit where SMPL's do). Heels: toes and
 // heels, all on the floor (not the search's default: SearchOptions::ground).
-enum class GroundMode { Heels, Reference };
+enum class GroundMode { Reference, Heels };
+// The modes' names (hoifit fit --ground, result.json's settings), in enum order; the first is
+// the default.
+inline const std::vector<std::string> kGroundNames = {"reference", "heels"};
 
 // fx, fy: full-resolution focal lengths. Throws Error (BadInput) naming the frame when a
 // frame's body cannot be placed (e.g. all its 2D vertices coincide).

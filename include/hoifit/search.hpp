@@ -37,6 +37,12 @@ namespace hoifit {
 enum class WindowMode { Auto, Gt };
 enum class SelectionMode { ModelByMask, NoSize, Reference };
 enum class InitMode { Auto, Reference, Truth };
+// The modes' names (hoifit fit's --window, --selection, --init, --motion; result.json's
+// settings), in enum order; the first is the default. Motion: SearchOptions::motion_steps.
+inline const std::vector<std::string> kWindowNames = {"auto", "gt"};
+inline const std::vector<std::string> kSelectionNames = {"model-by-mask", "no-size", "reference"};
+inline const std::vector<std::string> kInitNames = {"auto", "reference", "gt"};
+inline const std::vector<std::string> kMotionNames = {"reference", "steps"};
 
 struct SearchProgress {
   uint32_t iteration = 0, iterations = 0;

@@ -155,17 +155,13 @@ Common parse_common(const Args& args) {
     apply_weight_overrides(check, c.weight_overrides);
   }
   // The first value of each choice is the default.
-  c.search.window = args.choice("window", {"auto", "gt"}) == 1 ? WindowMode::Gt : WindowMode::Auto;
-  c.search.init = std::array{InitMode::Auto, InitMode::Reference,
-                             InitMode::Truth}[args.choice("init", {"auto", "reference", "gt"})];
-  c.search.selection =
-      std::array{SelectionMode::ModelByMask, SelectionMode::NoSize, SelectionMode::Reference}
-          [args.choice("selection", {"model-by-mask", "no-size", "reference"})];
-  c.search.motion_steps = args.choice("motion", {"reference", "steps"}) == 1;
-  c.search.ground =
-      args.choice("ground", {"reference", "heels"}) == 1 ? GroundMode::Heels : GroundMode::Reference;
-  c.search.depth =
-      args.choice("depth", {"contact", "reference"}) == 1 ? DepthMode::Reference : DepthMode::Contact;
+  // The name tables are in enum order, their first name the default.
+  c.search.window = WindowMode(args.choice("window", kWindowNames));
+  c.search.init = InitMode(args.choice("init", kInitNames));
+  c.search.selection = SelectionMode(args.choice("selection", kSelectionNames));
+  c.search.motion_steps = args.choice("motion", kMotionNames) == 1;
+  c.search.ground = GroundMode(args.choice("ground", kGroundNames));
+  c.search.depth = DepthMode(args.choice("depth", kDepthNames));
   if (args.has("focal")) c.search.focal = args.number("focal", 1000, 1.0, 1e6);
   c.search.threads = unsigned(args.integer("threads", 0, 0, 1024));
   c.search.mask_size = uint32_t(args.integer("mask-size", 0, 0, 4096));

@@ -63,17 +63,6 @@ struct Adam {
   }
 };
 
-std::string selection_name(SelectionMode mode) {
-  return mode == SelectionMode::ModelByMask ? "model-by-mask"
-         : mode == SelectionMode::NoSize    ? "no-size"
-                                            : "reference";
-}
-
-std::string init_name(InitMode mode) {
-  return mode == InitMode::Auto ? "auto" : mode == InitMode::Reference ? "reference" : "gt";
-}
-std::string window_name(WindowMode mode) { return mode == WindowMode::Auto ? "auto" : "gt"; }
-
 }  // namespace
 
 double reference_size_guess(std::string_view category, std::string_view cad_id) {
@@ -602,7 +591,7 @@ FitResult fit_video(const Video& input_video,
     result.part_motion.push_back(prismatic ? 100.0 * th : th * 180.0 / kPi);
   }
   result.interaction_frames = window;
-  result.window_source = window_name(options.window);
+  result.window_source = kWindowNames[size_t(options.window)];
   result.gt_window = gt_window;
   for (uint32_t t = 0; t < T; ++t) {
     result.human_translation_cm.push_back(human.translation_cm[t]);
@@ -625,13 +614,13 @@ FitResult fit_video(const Video& input_video,
   settings["mask_size"] = problem.mask_size;
   settings["iterations"] = options.iterations;
   settings["lr"] = options.lr;
-  settings["init"] = init_name(options.init);
-  settings["selection"] = selection_name(options.selection);
-  settings["motion"] = options.motion_steps ? "steps" : "reference";
-  settings["ground"] = options.ground == GroundMode::Heels ? "heels" : "reference";
-  settings["window"] = window_name(options.window);
+  settings["init"] = kInitNames[size_t(options.init)];
+  settings["selection"] = kSelectionNames[size_t(options.selection)];
+  settings["motion"] = kMotionNames[options.motion_steps ? 1 : 0];
+  settings["ground"] = kGroundNames[size_t(options.ground)];
+  settings["window"] = kWindowNames[size_t(options.window)];
   settings["window_how"] = window_how;
-  settings["depth"] = options.depth == DepthMode::Contact ? "contact" : "reference";
+  settings["depth"] = kDepthNames[size_t(options.depth)];
   settings["focal_px"] = fx;
   settings["hoifit_version"] = "0.1.0";
   result.settings_json = settings.dump();
