@@ -39,6 +39,8 @@
 set -euo pipefail
 
 HOIFIT=${HOIFIT:-$(dirname "$0")/../build/hoifit}
+# shellcheck source-path=SCRIPTDIR source=lib.sh
+. "$(dirname "$0")/lib.sh"
 videos=3
 backend=auto
 out=bench-accuracy
@@ -48,16 +50,9 @@ categories=all
 seed=1
 ablation_init=auto
 
-# usage [STATUS]: prints the usage comment above (stdout for 0, else stderr) and exits.
-usage() {
-  local text
-  text=$(sed -n '/^# usage:/,/^# Environment/p' "$0" | sed 's/^# \{0,1\}//')
-  if [ "${1:-2}" -eq 0 ]; then echo "$text"; else echo "$text" >&2; fi
-  exit "${1:-2}"
-}
 while [ $# -gt 0 ]; do
-  case "$1" in --help | -h) usage 0 ;; esac
-  [ $# -ge 2 ] || { echo "bench-accuracy: $1 needs a value" >&2; usage; }
+  case "$1" in --help | -h) hoifit_usage 0 ;; esac
+  [ $# -ge 2 ] || { echo "bench-accuracy: $1 needs a value" >&2; hoifit_usage; }
   case "$1" in
     --videos) videos=$2 ;;
     --backend) backend=$2 ;;
@@ -67,7 +62,7 @@ while [ $# -gt 0 ]; do
     --categories) categories=$2 ;;
     --seed) seed=$2 ;;
     --ablation-init) ablation_init=$2 ;;
-    *) echo "bench-accuracy: unknown option $1" >&2; usage ;;
+    *) echo "bench-accuracy: unknown option $1" >&2; hoifit_usage ;;
   esac
   shift 2
 done
@@ -79,13 +74,8 @@ mkdir -p "$out"
 
 # 1. The benchmark, generated again only when its options changed (same seed, same bytes).
 synth_stamp="synth --preset d3d --categories $categories --videos $videos --seed $seed"
-if [ "$(cat "$data/.stamp" 2>/dev/null || true)" != "$synth_stamp" ]; then
-  rm -rf "$data"
-  echo "== $synth_stamp"
-  # shellcheck disable=SC2086  # the stamp is the argument list
-  "$HOIFIT" $synth_stamp --out "$data"
-  echo "$synth_stamp" >"$data/.stamp"
-fi
+# shellcheck disable=SC2086  # the stamp is the argument list
+hoifit_benchmark "$data" $synth_stamp
 
 # Runs `hoifit batch` into $1 with the extra options $2..., resuming a run with the same
 # options and starting afresh otherwise; exit status 1 (some videos failed) is reported and
@@ -95,17 +85,8 @@ fit() {
   shift
   local options=(--backend "$backend" --iters "$iters" --categories "$categories" "$@")
   [ -z "$mask_size" ] || options+=(--mask-size "$mask_size")
-  local stamp
-  stamp="${options[*]} $(cat "$data/.stamp")"
-  if [ "$(cat "$results/.stamp" 2>/dev/null || true)" != "$stamp" ]; then
-    rm -rf "$results"
-    mkdir -p "$results"
-    echo "$stamp" >"$results/.stamp"
-  fi
-  echo "== batch ${options[*]} -> $results"
   local status=0
-  "$HOIFIT" batch "$data/videos" --cad "$data/cad" --out "$results" --resume \
-    "${options[@]}" || status=$?
+  hoifit_batch "$data" "$results" "${options[@]}" || status=$?
   if [ "$status" -eq 1 ]; then
     echo "bench-accuracy: some videos of $results failed (listed in its table)" >&2
   elif [ "$status" -ne 0 ]; then

@@ -26,23 +26,19 @@
 set -euo pipefail
 
 HOIFIT=${HOIFIT:-$(dirname "$0")/../build/hoifit}
+# shellcheck source-path=SCRIPTDIR source=lib.sh
+. "$(dirname "$0")/lib.sh"
 videos=1
 categories=all
 mask_size=64
 iters=200
 seed=1
 device=""
-out=compare-backends
+out="compare-backends"
 
-usage() {
-  local text
-  text=$(sed -n '/^# usage:/,/^# Environment/p' "$0" | sed 's/^# \{0,1\}//')
-  if [ "${1:-2}" -eq 0 ]; then echo "$text"; else echo "$text" >&2; fi
-  exit "${1:-2}"
-}
 while [ $# -gt 0 ]; do
-  case "$1" in --help | -h) usage 0 ;; esac
-  [ $# -ge 2 ] || { echo "compare-backends: $1 needs a value" >&2; usage; }
+  case "$1" in --help | -h) hoifit_usage 0 ;; esac
+  [ $# -ge 2 ] || { echo "compare-backends: $1 needs a value" >&2; hoifit_usage; }
   case "$1" in
     --videos) videos=$2 ;;
     --categories) categories=$2 ;;
@@ -51,7 +47,7 @@ while [ $# -gt 0 ]; do
     --seed) seed=$2 ;;
     --device) device=$2 ;;
     --out) out=$2 ;;
-    *) echo "compare-backends: unknown option $1" >&2; usage ;;
+    *) echo "compare-backends: unknown option $1" >&2; hoifit_usage ;;
   esac
   shift 2
 done
@@ -60,31 +56,16 @@ command -v jq >/dev/null || { echo "compare-backends: needs jq (scripts/setup.sh
 
 data=$out/data
 mkdir -p "$out"
-synth_stamp="synth --preset d3d --categories $categories --videos $videos --seed $seed"
-if [ "$(cat "$data/.stamp" 2>/dev/null || true)" != "$synth_stamp" ]; then
-  rm -rf "$data"
-  echo "== $synth_stamp"
-  # shellcheck disable=SC2086  # the stamp is the argument list
-  "$HOIFIT" $synth_stamp --out "$data"
-  echo "$synth_stamp" >"$data/.stamp"
-fi
+# shellcheck disable=SC2086  # the stamp is the argument list
+hoifit_benchmark "$data" synth --preset d3d --categories $categories --videos $videos --seed $seed
 
 # Fits every video with backend $1 into $out/$1 (resuming a run with the same options).
 fit() {
   local backend=$1 results=$out/$1
   local options=(--backend "$backend" --iters "$iters" --mask-size "$mask_size" --categories "$categories")
   [ -z "$device" ] || [ "$backend" = cpu ] || options+=(--device "$device")
-  local stamp
-  stamp="${options[*]} $(cat "$data/.stamp")"
-  if [ "$(cat "$results/.stamp" 2>/dev/null || true)" != "$stamp" ]; then
-    rm -rf "$results"
-    mkdir -p "$results"
-    echo "$stamp" >"$results/.stamp"
-  fi
-  echo "== batch ${options[*]} -> $results"
   local start=$SECONDS status=0
-  "$HOIFIT" batch "$data/videos" --cad "$data/cad" --out "$results" --resume --quiet \
-    "${options[@]}" || status=$?
+  hoifit_batch "$data" "$results" "${options[@]}" --quiet || status=$?
   if [ "$status" -gt 1 ]; then
     echo "compare-backends: hoifit batch --backend $backend failed (status $status)" >&2
     exit "$status"
