@@ -9,6 +9,7 @@
 #include <string>
 #include <vector>
 
+#include "hoifit/backend.hpp"
 #include "vulkan/context.hpp"
 #include "vulkan/spirv_registry.hpp"
 
@@ -129,6 +130,32 @@ TEST_F(VulkanContextDevices, EnvironmentAndRequestedIndex) {
   EXPECT_TRUE(mentions(error_of([] { list_devices(1000); }), ErrorKind::BadInput, "1000"));
   EXPECT_TRUE(
       mentions(error_of([] { Context::create({.device = 1000}); }), ErrorKind::BadInput, "1000"));
+}
+
+// make_rasterizer("auto"): a chosen CPU implementation (lavapipe) is passed over for the CPU
+// backend unless a device was asked for, by index or HOIFIT_DEVICE; no driver at all is the
+// CPU backend too.
+TEST_F(VulkanContextDevices, AutoBackendPassesOverACpuDeviceUnlessAsked) {
+  const auto chosen = std::find_if(devices_.begin(), devices_.end(),
+                                   [](const DeviceInfo& d) { return d.chosen; });
+  ASSERT_NE(chosen, devices_.end());
+  if (chosen->type != "cpu") GTEST_SKIP() << "the chosen device is not a CPU implementation";
+  {
+    const ScopedEnv env("HOIFIT_DEVICE", nullptr);
+    EXPECT_EQ(hoifit::make_rasterizer("auto")->name().rfind("cpu", 0), 0u);
+    EXPECT_EQ(hoifit::make_rasterizer("auto", int(chosen->index))->name(),
+              "vulkan (" + chosen->name + ")");
+  }
+  {
+    const ScopedEnv env("HOIFIT_DEVICE", std::to_string(chosen->index).c_str());
+    EXPECT_EQ(hoifit::make_rasterizer("auto")->name(), "vulkan (" + chosen->name + ")");
+  }
+  {
+    const ScopedEnv icd("VK_ICD_FILENAMES", "/nonexistent/icd.json");
+    const ScopedEnv driver("VK_DRIVER_FILES", "/nonexistent/icd.json");
+    const ScopedEnv quiet("HOIFIT_VALIDATION", "0");  // the loader reports the missing driver
+    EXPECT_EQ(hoifit::make_rasterizer("auto")->name().rfind("cpu", 0), 0u);
+  }
 }
 
 TEST_F(VulkanContextDevices, NoDriverNamesThePackages) {

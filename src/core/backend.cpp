@@ -5,6 +5,7 @@
 
 #include "hoifit/error.hpp"
 #include "vulkan/context.hpp"
+#include "vulkan/raster_vk.hpp"
 
 namespace hoifit {
 
@@ -17,18 +18,19 @@ std::unique_ptr<Rasterizer> make_rasterizer(const std::string& backend, int devi
       // over: the CPU path computes the same thing ~8x faster on the same cores (README's
       // throughput table: 932 against 121 frame evaluations per second).
       const bool asked = device >= 0 || std::getenv("HOIFIT_DEVICE") != nullptr;
-      if (!asked) {
-        for (const vk::DeviceInfo& d : vk::list_devices(-1)) {
-          if (d.chosen && d.type == "cpu") {
-            std::fprintf(stderr,
-                         "hoifit: the only Vulkan device is a CPU implementation (%s); using the "
-                         "CPU backend, faster there (--backend vulkan or --device N uses it)\n",
-                         d.name.c_str());
-            return make_cpu_rasterizer();
-          }
-        }
+      vk::ContextOptions options;
+      options.device = device;
+      std::shared_ptr<vk::Context> context = vk::Context::create(options);
+      // The ranking puts CPU implementations last: the chosen one is a CPU only when no
+      // other device exists.
+      if (!asked && context->info().type == "cpu") {
+        std::fprintf(stderr,
+                     "hoifit: the only Vulkan device is a CPU implementation (%s); using the "
+                     "CPU backend, faster there (--backend vulkan or --device N uses it)\n",
+                     context->info().name.c_str());
+        return make_cpu_rasterizer();
       }
-      return make_vulkan_rasterizer(device);
+      return make_vulkan_rasterizer(std::move(context));
     } catch (const Error& e) {
       if (e.kind() != ErrorKind::NoDevice) throw;
       std::fprintf(stderr, "hoifit: no Vulkan device (%s); using the CPU backend\n", e.what());

@@ -27,6 +27,8 @@
 // energies and 40 floats per part per item. Every dispatch is followed by a memory barrier
 // (Recorder::dispatch), which orders pose_vertices -> face_setup and vertex_grad ->
 // pose_reduce.
+#include "vulkan/raster_vk.hpp"
+
 #include <algorithm>
 #include <atomic>
 #include <cmath>
@@ -72,10 +74,7 @@ uint32_t ceil_div(uint64_t a, uint64_t b) { return uint32_t((a + b - 1) / b); }
 
 class VulkanRasterizer final : public Rasterizer {
  public:
-  explicit VulkanRasterizer(int device) {
-    vk::ContextOptions options;
-    options.device = device;
-    ctx_ = vk::Context::create(options);
+  explicit VulkanRasterizer(std::shared_ptr<vk::Context> context) : ctx_(std::move(context)) {
     const vk::DeviceInfo& info = ctx_->info();
     // raster_soft adds within subgroups and keeps up to 8 subgroups' partial sums.
     if (!info.subgroup_compute_arithmetic || info.subgroup_size < 4)
@@ -671,8 +670,14 @@ class VulkanRasterizer final : public Rasterizer {
 
 }  // namespace
 
+std::unique_ptr<Rasterizer> make_vulkan_rasterizer(std::shared_ptr<vk::Context> context) {
+  return std::make_unique<VulkanRasterizer>(std::move(context));
+}
+
 std::unique_ptr<Rasterizer> make_vulkan_rasterizer(int device) {
-  return std::make_unique<VulkanRasterizer>(device);
+  vk::ContextOptions options;
+  options.device = device;
+  return make_vulkan_rasterizer(vk::Context::create(options));
 }
 
 }  // namespace hoifit
