@@ -109,6 +109,10 @@ struct FitProblem {
   bool laptop = false;
   Weights weights;
   uint32_t iterations = 200;  // for the centre/size windows
+  // Whether the centre term (the first half of the iterations) and the size term (the second)
+  // enter the total energy and the gradient at this iteration.
+  bool center_on(uint32_t iteration) const { return iteration <= iterations / 2; }
+  bool size_on(uint32_t iteration) const { return iteration > iterations / 2; }
   // The mask term's blur (RasterOptions::sigma, NDC^2 units): `sigma` (the reference's 1e-4)
   // until iteration anneal_begin, then geometrically down to sigma_final at anneal_end, held
   // after it (sigma_final == sigma: no annealing). See SearchOptions::sigma_final_px2.

@@ -197,8 +197,7 @@ TermValues BatchEnergy::rest_terms(const Combination& combo, const std::vector<d
   const ArticulatedModel& model = *models_.at(combo.model);
   const uint32_t T = pr.frames;
   const bool prismatic = model.joints.at(combo.part).type == JointType::Prismatic;
-  const bool center_on = iteration <= pr.iterations / 2;
-  const bool size_on = iteration > pr.iterations / 2;
+  const bool center_on = pr.center_on(iteration), size_on = pr.size_on(iteration);
   TermValues out;
   std::vector<double> dummy;
   std::vector<double>& g = grad != nullptr ? *grad : dummy;
@@ -536,8 +535,8 @@ std::vector<BatchEnergy::Evaluation> BatchEnergy::evaluate_resolved(
     e.terms.mask = mask;
     e.total = e.terms.mask + e.terms.facing + e.terms.contact + e.terms.range + e.terms.depth +
               e.terms.pitch + e.terms.roll + e.terms.smooth + e.terms.aspect;
-    if (iteration <= pr.iterations / 2) e.total += e.terms.center;
-    if (iteration > pr.iterations / 2) e.total += e.terms.size;
+    if (pr.center_on(iteration)) e.total += e.terms.center;
+    if (pr.size_on(iteration)) e.total += e.terms.size;
   }
   if (gradients) {
     impl_->pool.parallel_for(C, [&](std::size_t c) {

@@ -7,6 +7,7 @@
 #include <cmath>
 #include <limits>
 #include <memory>
+#include <type_traits>
 
 #include "core/raster_common.hpp"
 #include "cpu/pose_kernels.hpp"
@@ -65,22 +66,11 @@ class CpuRasterizer final : public Rasterizer {
     }
     std::vector<float> vertices(size_t(vertex_count) * 3);
     pool_.parallel_for(items.size(), [&](size_t i) {
-      const RasterModel& model = scene_->models[items[i].model];
       float* out = vertices.data() + 3 * size_t(raster_items[i].vertex_offset);
-      uint32_t v = 0;
-      for (uint32_t k = 0; k < model.part_count(); ++k) {
-        const AffineMap& m = maps[items[i].map_offset + k];
-        auto row = [&](int r) {
-          return glm::vec4(float(m[4 * r]), float(m[4 * r + 1]), float(m[4 * r + 2]),
-                           float(m[4 * r + 3]));
-        };
-        const glm::vec4 row0 = row(0), row1 = row(1), row2 = row(2);
-        for (; v < model.part_end[k]; ++v) {
-          const glm::vec3 rest(model.rest[v][0], model.rest[v][1], model.rest[v][2]);
-          const glm::vec3 posed = kernels::f::pose_point(row0, row1, row2, rest);
-          for (int c = 0; c < 3; ++c) out[3 * v + c] = posed[c];
-        }
-      }
+      for_each_vertex<float>(items[i], maps, [&](uint32_t, uint32_t v, const glm::vec3& posed,
+                                                 const glm::vec3&) {
+        for (int c = 0; c < 3; ++c) out[3 * v + c] = posed[c];
+      });
     });
     cpu::SoftOutput<float> r = core_.render(raster_items, vertices.data(), vertices.size(), options);
 
@@ -98,8 +88,8 @@ class CpuRasterizer final : public Rasterizer {
       const RasterModel& model = scene_->models[it.model];
       std::vector<kernels::d::PartSums> sums(model.part_count(), kernels::d::part_sums_zero());
       std::vector<kernels::d::PartSums> compensation = sums;
-      for_each_vertex(it, maps, [&](uint32_t part, uint32_t v, const glm::dvec3& posed,
-                                    const glm::dvec3& rest) {
+      for_each_vertex<double>(it, maps, [&](uint32_t part, uint32_t v, const glm::dvec3& posed,
+                                            const glm::dvec3& rest) {
         glm::dvec3 g(0.0);
         if (gradients) {
           const float* gv = r.grad.data() + 3 * (size_t(raster_items[i].vertex_offset) + v);
@@ -129,19 +119,30 @@ class CpuRasterizer final : public Rasterizer {
     validate_raster_call(*scene_, items, vertices, options);
   }
 
-  // Calls fn(part, v, posed, rest) for every vertex of the item's model in order, posed in double
-  // from the item's maps (kernels::d::pose_point): the reductions' vertices.
-  template <class Fn>
+  // Calls fn(part, v, posed, rest) for every vertex of the item's model in order, posed from
+  // the item's maps: in float (kernels::f::pose_point, the maps rounded to float) for the
+  // renderer's vertices, as the Vulkan path's pose_vertices computes them; in double
+  // (kernels::d::pose_point) for the reductions' vertices.
+  template <class Real, class Fn>
   void for_each_vertex(const PosedItem& item, const std::vector<AffineMap>& maps, Fn&& fn) const {
+    static_assert(std::is_same_v<Real, float> || std::is_same_v<Real, double>);
+    using Vec4 = glm::vec<4, Real>;
+    using Vec3 = glm::vec<3, Real>;
     const RasterModel& model = scene_->models[item.model];
     uint32_t v = 0;
     for (uint32_t k = 0; k < model.part_count(); ++k) {
       const AffineMap& m = maps[item.map_offset + k];
-      const glm::dvec4 row0(m[0], m[1], m[2], m[3]), row1(m[4], m[5], m[6], m[7]),
-          row2(m[8], m[9], m[10], m[11]);
+      auto row = [&](int r) {
+        return Vec4(Real(m[4 * r]), Real(m[4 * r + 1]), Real(m[4 * r + 2]), Real(m[4 * r + 3]));
+      };
+      const Vec4 row0 = row(0), row1 = row(1), row2 = row(2);
       for (; v < model.part_end[k]; ++v) {
-        const glm::dvec3 rest(model.rest[v][0], model.rest[v][1], model.rest[v][2]);
-        fn(k, v, kernels::d::pose_point(row0, row1, row2, rest), rest);
+        const Vec3 rest(model.rest[v][0], model.rest[v][1], model.rest[v][2]);
+        if constexpr (std::is_same_v<Real, float>) {
+          fn(k, v, kernels::f::pose_point(row0, row1, row2, rest), rest);
+        } else {
+          fn(k, v, kernels::d::pose_point(row0, row1, row2, rest), rest);
+        }
       }
     }
   }
