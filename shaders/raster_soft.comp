@@ -74,10 +74,13 @@ bool misses(ivec4 r, ivec4 block) {
   return r.x > block.z || r.z < block.x || r.y > block.w || r.w < block.y;
 }
 
+// This subgroup's list: its i-th entry (list_faces fills it).
+uint listed(uint i) { return s_list[32u * gl_SubgroupID + i]; }
+
 // Lists, in staging order, the n staged faces whose rectangles touch this subgroup's pixel
-// block: s_list[32 * gl_SubgroupID + i] for i < the returned count (uniform in the
-// subgroup). With zero_parts, also clears this subgroup's backward partial sums of the
-// faces left out (the reduction below reads every subgroup's partial of every face).
+// block: listed(i) for i < the returned count (uniform in the subgroup). With zero_parts,
+// also clears this subgroup's backward partial sums of the faces left out (the reduction
+// below reads every subgroup's partial of every face).
 uint list_faces(uint n, ivec4 block, bool zero_parts) {
   uint base = 32u * gl_SubgroupID;
   uint m = 0u;
@@ -118,7 +121,7 @@ void main() {
     uint n = stage_faces(bin_base, count, start, item);
     uint m = list_faces(n, block, false);
     for (uint i = 0u; i < m; ++i) {
-      FaceGeom g = staged(s_list[32u * gl_SubgroupID + i]);
+      FaceGeom g = staged(listed(i));
       // All PIX rows, unrolled: T stays in registers (a loop over the face's rows indexes T
       // dynamically, which lavapipe spills to memory).
       [[unroll]] for (uint k = 0u; k < PIX; ++k) {
@@ -175,7 +178,7 @@ void main() {
     uint n = stage_faces(bin_base, count, start, item);
     uint m = list_faces(n, block, true);
     for (uint i = 0u; i < m; ++i) {
-      uint j = s_list[32u * gl_SubgroupID + i];
+      uint j = listed(i);
       vec2 a0 = vec2(0.0);
       vec2 a1 = vec2(0.0);
       vec2 a2 = vec2(0.0);
