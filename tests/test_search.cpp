@@ -196,11 +196,11 @@ SearchOptions quick_options(uint32_t mask_size, uint32_t iterations) {
 // The issue's accuracy bar on clean videos with the true model, part and hand given. Kept
 // fast: 12 frames and 128x128 masks instead of 20-40 frames and 256x256 (at 64x64 the
 // fridge, ~30 px tall, missed 5 cm by the quantisation of its silhouette: 6.2 cm; the
-// full-size runs are scripts/bench-accuracy.sh's job). Measured: fridge 0.57 deg, 0.87 cm,
-// 0.48 deg, 0.62 cm; chest 1.51 deg, 4.90 cm (close to the bar: 3 m away, seen at 45 deg,
-// it is fitted 1.5 % too large and as much too far; the aspect prior pulls towards the
-// model's proportions while the scene drew its own within 10 %; with 10 frames 8.1 cm),
-// 0.82 cm, 1.16 cm.
+// full-size runs are scripts/bench-accuracy.sh's job). Measured: fridge 0.54 deg, 3.21 cm,
+// 1.15 deg, 1.49 cm (inferred window 2-8, the truth's 1-8); chest 1.85 deg, 2.85 cm, 0.73 cm,
+// 0.87 cm (window 1-6, exact). The window rule before (mask change next to a palm) found the
+// fridge's 1-8 (0.87 cm) and the chest's 2-5 (4.90 cm: 3 m away, seen at 45 deg, the chest
+// was fitted 1.5 % too large and as much too far).
 TEST(SearchFit, CleanVideoWithTheTrueModelIsRecovered) {
   for (const char* category : {"refrigerator", "storage_prismatic"}) {
     SCOPED_TRACE(category);
@@ -213,8 +213,15 @@ TEST(SearchFit, CleanVideoWithTheTrueModelIsRecovered) {
     const FitResult r = fit_video(s.video, s.models, *rasterizer, o);
     const Errors e = errors_of(r, s.video);
     EXPECT_LT(e.orientation, 5.0);
-    std::printf("[ info ] %s: orientation %.2f deg, location %.2f cm, motion %.2f, dimension %.2f cm\n",
-                category, e.orientation, e.location, e.motion, e.dimension);
+    auto list = [](const std::vector<uint32_t>& v) {
+      std::string out;
+      for (uint32_t t : v) out += std::to_string(t) + " ";
+      return out;
+    };
+    std::printf("[ info ] %s: orientation %.2f deg, location %.2f cm, motion %.2f, dimension %.2f "
+                "cm; window %s(truth %s)\n",
+                category, e.orientation, e.location, e.motion, e.dimension,
+                list(r.interaction_frames).c_str(), r.gt_window ? list(*r.gt_window).c_str() : "-");
     // The issue's bars. Before the blur annealing and the aspect prior (issue 5's note) the
     // fridge sat on a flat scale-depth valley, biased by the soft silhouette's bloat, at
     // 6-9 cm, and the chest's depth came out 20-30 cm short.
@@ -231,11 +238,6 @@ TEST(SearchFit, CleanVideoWithTheTrueModelIsRecovered) {
       const bool b = std::count(r.gt_window->begin(), r.gt_window->end(), t) > 0;
       differ += a != b;
     }
-    auto list = [](const std::vector<uint32_t>& v) {
-      std::string out;
-      for (uint32_t t : v) out += std::to_string(t) + " ";
-      return out;
-    };
     EXPECT_LE(differ, std::string(category) == "storage_prismatic" ? 2u : 1u) << "inferred " << list(r.interaction_frames) << ", truth "
                           << list(*r.gt_window);
   }
@@ -503,40 +505,48 @@ TEST(SearchDeterminism, SameInputSameOutputBitForBit) {
   EXPECT_EQ(a.part_motion, b.part_motion);
 }
 
-// The inferred window is one run: a mask change next to a palm far from the main one is
-// dropped, and a short gap inside it is filled. A 32 x 32 mask whose square grows at frames
-// 0-1 (spurious), at 6-8 and at 10-13 (frame 9 left out: still on both sides), the palms on the
-// square's edge in every frame.
-TEST(SearchWindow, InferredWindowIsOneRun) {
+// The inferred window is the change between two states of the object. A 32 x 32 mask whose
+// square (side 8) grows by 2 pixels at frames 6 to 10 and is still before and after; the
+// palms on the square's edge. The frames whose mask differs from both states are 6-9; widened
+// by one frame at each end, 5-10: the reference's rule on this motion (both frames of every
+// change). With no palm near the square at frames 9-15, the window's end is trimmed to 8.
+TEST(SearchWindow, InferredWindowIsTheChangeBetweenTwoStates) {
   const uint32_t T = 16, size = 32;
-  Video v;
-  v.width = v.height = 64;
-  v.mask_size = int(size);
-  v.body.vertex_count = 2;
-  v.body.left_palm = 0;
-  v.body.right_palm = 1;
-  v.frames.resize(T);
-  int side = 8;
-  for (uint32_t t = 0; t < T; ++t) {
-    if (t == 1 || (t >= 7 && t <= 8) || (t >= 11 && t <= 13)) side += 2;
-    std::vector<float> mask(size * size, 0.0f);
-    for (int y = 4; y < 4 + side; ++y)
-      for (int x = 4; x < 4 + side; ++x) mask[std::size_t(y) * size + x] = 1.0f;
-    v.masks.push_back(mask);
-    HumanFrame h;
-    const float edge = float(4 + side) * 2.0f;  // full-resolution pixels (64 / 32 = 2x)
-    h.vertices_2d = {{edge, 12.0f}, {edge, 16.0f}};
-    v.humans.push_back(h);
-  }
-  const InferredWindow w = infer_interaction_frames(v, HumanTrack{});
-  EXPECT_EQ(w.frames, (std::vector<uint32_t>{6, 7, 8, 9, 10, 11, 12, 13})) << w.how;
-  EXPECT_NE(w.how.find("longest run"), std::string::npos) << w.how;
+  auto video = [&](uint32_t palms_leave) {
+    Video v;
+    v.width = v.height = 64;
+    v.mask_size = int(size);
+    v.body.vertex_count = 2;
+    v.body.left_palm = 0;
+    v.body.right_palm = 1;
+    v.frames.resize(T);
+    for (uint32_t t = 0; t < T; ++t) {
+      const int side = 8 + 2 * int(std::clamp<uint32_t>(t, 5, 10) - 5);
+      std::vector<float> mask(size * size, 0.0f);
+      for (int y = 4; y < 4 + side; ++y)
+        for (int x = 4; x < 4 + side; ++x) mask[std::size_t(y) * size + x] = 1.0f;
+      v.masks.push_back(mask);
+      HumanFrame h;
+      // Full-resolution pixels (64 / 32 = 2x): on the square's right edge, or 8 mask pixels
+      // right of it.
+      const float x = float(4 + side + (t >= palms_leave ? 8 : 0)) * 2.0f;
+      h.vertices_2d = {{x, 12.0f}, {x, 16.0f}};
+      v.humans.push_back(h);
+    }
+    return v;
+  };
+  const InferredWindow w = infer_interaction_frames(video(T));
+  EXPECT_EQ(w.frames, (std::vector<uint32_t>{5, 6, 7, 8, 9, 10})) << w.how;
+  EXPECT_NE(w.how.find("widened by one frame"), std::string::npos) << w.how;
+  EXPECT_EQ(w.how.find("trimmed"), std::string::npos) << w.how;
+  const InferredWindow trimmed = infer_interaction_frames(video(9));
+  EXPECT_EQ(trimmed.frames, (std::vector<uint32_t>{5, 6, 7, 8})) << trimmed.how;
+  EXPECT_NE(trimmed.how.find("5-10 trimmed to 5-8"), std::string::npos) << trimmed.how;
 }
 
 TEST(SearchWindow, GtWindowNeedsJointstateAndAutoIsInferred) {
   SynthVideo s("dishwasher", SynthPreset::D3d, 12, 7);
-  const HumanTrack human = fit_human(s.video, (*s.video.focal())[0], (*s.video.focal())[1]);
-  const InferredWindow w = infer_interaction_frames(s.video, human);
+  const InferredWindow w = infer_interaction_frames(s.video);
   const auto gt = gt_interaction_frames(*s.video.part_motion, "dishwasher");
   // Noisy masks and palms: the inferred window overlaps the truth's by most of it.
   std::size_t common = 0;

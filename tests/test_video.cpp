@@ -809,7 +809,9 @@ TEST(VideoInspect, ReportsAndExitStatus) {
                            "masks         3 of 16x16 (frame square 64 = 4 x 16)",
                            "humans        2 of 3 frames; none in frames 2",
                            "focal         983 x 983 px", "CAD model 10797, part 1",
-                           "part motion: 3 values from 0 to 20", "problems      none", "usable"}) {
+                           "part motion: 3 values from 0 to 20", "problems      none", "usable",
+                           "window        inferred ",
+                           "ground truth 0-2 (jointstate.txt, the reference's rule); overlap "}) {
     EXPECT_NE(r.output.find(part), std::string::npos) << part << "\n" << r.output;
   }
 
@@ -842,6 +844,7 @@ TEST(VideoInspect, ReportsAndExitStatus) {
       << r.output;
   EXPECT_NE(r.output.find("jointstate.txt: 1 value for 3 frames"), std::string::npos) << r.output;
   EXPECT_NE(r.output.find("not usable"), std::string::npos) << r.output;
+  EXPECT_EQ(r.output.find("window "), std::string::npos) << r.output;  // only when usable
 
   r = run_hoifit({"inspect"});
   EXPECT_EQ(r.status, 2) << r.output;

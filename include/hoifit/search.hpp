@@ -6,9 +6,12 @@
 //
 // Interaction frames (the window the human-object terms use):
 //   gt    the reference's rule on jointstate.txt (gt_interaction_frames);
-//   auto  inferred from the inputs (infer_interaction_frames): frame pairs where the object
-//         mask changes by more than the video's noise level while a palm is near the mask,
-//         as one run of frames (gaps of up to 3 frames filled, the longest run kept).
+//   auto  inferred from the masks and palms (infer_interaction_frames): the run of frames
+//         whose mask differs from both the object's state before it and its state after it
+//         (majority masks, at a cost per frame inside of about the video's noise level),
+//         widened by one frame at each end as the reference's rule counts both frames of a
+//         change, its ends trimmed to frames with a palm near the mask. From the video's own
+//         masks, whatever --mask-size.
 // Initialisation:
 //   reference  identity rotation, (0, 0, 250) cm, motion 0, s = ratio = extent * size guess
 //              (laptop 5, fridge 100, the reference's small fridge 10797: 20, else 50);
@@ -126,7 +129,7 @@ struct InferredWindow {
   std::vector<uint32_t> frames;
   std::string how;
 };
-InferredWindow infer_interaction_frames(const Video& video, const HumanTrack& human);
+InferredWindow infer_interaction_frames(const Video& video);
 
 // Raised (as Error Internal with this message prefix) when SearchOptions::stop was set.
 inline constexpr const char* kInterrupted = "interrupted";

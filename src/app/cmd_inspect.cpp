@@ -4,6 +4,7 @@
 #include <algorithm>
 #include <cstdio>
 #include <filesystem>
+#include <iterator>
 #include <optional>
 #include <string>
 #include <vector>
@@ -12,7 +13,9 @@
 #include "app/commands.hpp"
 #include "hoifit/body.hpp"
 #include "hoifit/cad.hpp"
+#include "hoifit/energy.hpp"
 #include "hoifit/error.hpp"
+#include "hoifit/search.hpp"
 #include "hoifit/video.hpp"
 
 namespace hoifit::app {
@@ -22,9 +25,12 @@ namespace {
 const char* kHelp = R"(usage: hoifit inspect VIDEO_DIR [--cad CAD_ROOT]
 Reads a D3D-HOI video folder (3d_info.txt, jointstate.txt, body.json, frames/, gt_mask/,
 smplv2d/, smplmesh/, joints3d/) and prints what it found (frames, resolution, masks, frames
-with and without a human, focal length, ground truth, body layout) and every problem. With
---cad, also lists the models of the video's category under CAD_ROOT/<category>/ and checks
-that the ground-truth model is among them. Exit status 0: usable; 2: not usable.
+with and without a human, focal length, ground truth, body layout) and every problem; for a
+usable video also the interaction window `hoifit fit --window auto` infers (0-based frames,
+as result.json's) and, with jointstate.txt, the reference's window (--window gt) and their
+overlap. With --cad, also lists the models of the video's category under
+CAD_ROOT/<category>/ and checks that the ground-truth model is among them. Exit status 0:
+usable; 2: not usable.
 )";
 
 constexpr std::size_t kMaxListedFrames = 10;
@@ -127,6 +133,35 @@ void print_ground_truth(const Video& v) {
   if (!v.annotation && !v.part_motion) row("ground truth", "none");
 }
 
+// Ascending frames as runs: "3-7, 9" ("none" when empty).
+std::string runs_text(const std::vector<uint32_t>& frames) {
+  if (frames.empty()) return "none";
+  std::string text;
+  for (std::size_t i = 0; i < frames.size();) {
+    std::size_t j = i;
+    while (j + 1 < frames.size() && frames[j + 1] == frames[j] + 1) ++j;
+    text += (text.empty() ? "" : ", ") + std::to_string(frames[i]);
+    if (j > i) text += "-" + std::to_string(frames[j]);
+    i = j + 1;
+  }
+  return text;
+}
+
+// The inferred interaction window, and the ground truth's with their overlap (Jaccard).
+void print_window(const Video& v) {
+  const InferredWindow w = infer_interaction_frames(v);
+  row("window", "inferred " + runs_text(w.frames) + " (" + w.how + ")");
+  if (!v.part_motion) return;
+  const std::vector<uint32_t> gt = gt_interaction_frames(*v.part_motion, v.category);
+  std::vector<uint32_t> common;
+  std::set_intersection(w.frames.begin(), w.frames.end(), gt.begin(), gt.end(),
+                        std::back_inserter(common));
+  const std::size_t united = w.frames.size() + gt.size() - common.size();
+  row("", "ground truth " + runs_text(gt) + " (jointstate.txt, the reference's rule); overlap " +
+              (united == 0 ? std::string("-") : fmt(double(common.size()) / double(united))) +
+              " (frames in both / in either)");
+}
+
 // Lists the category's CAD models, reading each; problems go to `problems`.
 void inspect_cad(const std::filesystem::path& root, const Video& v,
                  std::vector<VideoProblem>& problems) {
@@ -206,6 +241,7 @@ int cmd_inspect(const std::vector<std::string>& argv) {
   print_body(v.body);
   print_ground_truth(v);
   if (args.has("cad")) inspect_cad(args.str("cad", ""), v, v.problems);
+  if (v.usable()) print_window(v);
 
   const std::size_t errors =
       std::size_t(std::count_if(v.problems.begin(), v.problems.end(), [](const VideoProblem& p) {

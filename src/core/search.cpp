@@ -8,8 +8,8 @@
 #include <cmath>
 #include <nlohmann/json.hpp>
 #include <numbers>
+#include <limits>
 #include <numeric>
-#include <set>
 
 #include "hoifit/error.hpp"
 
@@ -18,6 +18,13 @@ namespace {
 
 using P = ParamLayout;
 constexpr double kPi = 3.14159265358979323846;
+
+// The inferred window's cost per frame inside it, in units of the video's noise level
+// (infer_interaction_frames). Chosen by the window's overlap with the truth's (frames in
+// both / in either, `hoifit inspect`), mean over the d3d-preset benchmark videos (seed 1, 3
+// per category: 0.811; held out, seed 11: 0.703, the rule it replaced 0.578): 1 gave
+// 0.786, 1.5 0.775; clean videos 0.80 at every value from 0.75 to 1.5.
+constexpr double kWindowFrameCost = 1.25;
 
 double peak_rss_mb() {
   rusage usage{};
@@ -98,8 +105,7 @@ std::vector<std::vector<float>> reduce_masks(const std::vector<std::vector<float
   return out;
 }
 
-InferredWindow infer_interaction_frames(const Video& video, const HumanTrack& human) {
-  (void)human;
+InferredWindow infer_interaction_frames(const Video& video) {
   const std::size_t T = video.frame_count();
   const int size = video.mask_size;
   const int side = std::max(video.width, video.height);
@@ -110,8 +116,7 @@ InferredWindow infer_interaction_frames(const Video& video, const HumanTrack& hu
     out.how = "fewer than two frames: no interaction window";
     return out;
   }
-  // Mask change between consecutive frames: |M_t xor M_t+1| / |M_t or M_t+1|, on the masks
-  // reduced 4x by majority (down to 32 pixels), which removes most single-pixel boundary
+  // The masks reduced 4x by majority (down to 32 pixels): removes most single-pixel boundary
   // noise of estimated masks while a moving part still changes many reduced pixels.
   uint32_t reduced_size = uint32_t(size);
   while (reduced_size % 2 == 0 && reduced_size > 32 && uint32_t(size) / reduced_size < 4) {
@@ -119,25 +124,64 @@ InferredWindow infer_interaction_frames(const Video& video, const HumanTrack& hu
   }
   const std::vector<std::vector<float>> masks =
       reduce_masks(video.masks, uint32_t(size), reduced_size);
+  const std::size_t n = masks[0].size();
+  // |A xor B| / |A or B| of frame t's mask and a mask m (0 when both are empty).
+  auto distance = [&](std::size_t t, const std::vector<uint8_t>& m) {
+    double x = 0, u = 0;
+    for (std::size_t i = 0; i < n; ++i) {
+      const bool a = masks[t][i] > 0, b = m[i] != 0;
+      x += a != b;
+      u += a || b;
+    }
+    return u > 0 ? x / u : 0.0;
+  };
+  // The majority mask of frames [lo, hi) (a pixel is 1 when at least half the frames have it).
+  auto majority = [&](std::size_t lo, std::size_t hi) {
+    std::vector<uint8_t> m(n, 0);
+    for (std::size_t i = 0; i < n; ++i) {
+      uint32_t count = 0;
+      for (std::size_t t = lo; t < hi; ++t) count += masks[t][i] > 0 ? 1 : 0;
+      m[i] = 2 * count >= hi - lo ? 1 : 0;
+    }
+    return m;
+  };
+  // The noise level: the lower quartile of the changes between consecutive frames (at least
+  // a quarter of a video is still), and a floor of 0.3 % (clean masks do not change at all).
   std::vector<double> change(T - 1, 0.0);
   for (std::size_t t = 0; t + 1 < T; ++t) {
-    double x = 0, u = 0;
-    const auto& a = masks[t];
-    const auto& b = masks[t + 1];
-    for (std::size_t i = 0; i < a.size(); ++i) {
-      const bool ia = a[i] > 0, ib = b[i] > 0;
-      x += ia != ib;
-      u += ia || ib;
-    }
-    change[t] = u > 0 ? x / u : 0.0;
+    change[t] = distance(t, std::vector<uint8_t>(masks[t + 1].begin(), masks[t + 1].end()));
   }
-  // The noise level: the lower quartile of the changes (at least a quarter of a video is
-  // still), and a floor of 0.3 % (a drawer sliding out changes little of its silhouette).
   std::vector<double> sorted = change;
   std::sort(sorted.begin(), sorted.end());
   const double noise = sorted[sorted.size() / 4];
-  const double threshold = std::max(0.003, 3.0 * noise);
-  // Palm near the mask: within 5 % of the mask size of a mask pixel.
+  const double cost = kWindowFrameCost * std::max(noise, 0.003);
+  // The window [a, b] splits the video into the object's state before the interaction, the
+  // interaction, and the state after it: it minimises the frames' distances before a to their
+  // majority mask, after b to theirs, plus `cost` per frame inside. A frame joins the window
+  // when its mask differs from both states by more than about the noise of a still frame.
+  std::vector<double> before(T + 1, 0.0), after(T, 0.0);  // frames < a; frames > b
+  for (std::size_t a = 1; a <= T; ++a) {
+    const std::vector<uint8_t> m = majority(0, a);
+    for (std::size_t t = 0; t < a; ++t) before[a] += distance(t, m);
+  }
+  for (std::size_t b = 0; b + 1 < T; ++b) {
+    const std::vector<uint8_t> m = majority(b + 1, T);
+    for (std::size_t t = b + 1; t < T; ++t) after[b] += distance(t, m);
+  }
+  double best = std::numeric_limits<double>::infinity();
+  std::size_t first = 0, last = 0;
+  for (std::size_t a = 0; a < T; ++a) {
+    for (std::size_t b = a; b < T; ++b) {
+      const double total = before[a] + after[b] + cost * double(b - a + 1);
+      if (total < best) best = total, first = a, last = b;  // the first of equals
+    }
+  }
+  // The reference's interaction frames are both frames of every change (t and t + 1), so the
+  // last frame of the state before and the first of the state after belong to the window.
+  if (first > 0) --first;
+  if (last + 1 < T) ++last;
+  // The hand is at the object during an interaction: ends without a palm within 5 % of the
+  // mask size of a mask pixel are trimmed.
   const double radius = 0.05 * size;
   std::vector<bool> near(T, false);
   for (std::size_t t = 0; t < T; ++t) {
@@ -148,48 +192,22 @@ InferredWindow infer_interaction_frames(const Video& video, const HumanTrack& hu
       if (distance_to_mask(video.masks[t], size, x, y) <= radius) near[t] = true;
     }
   }
-  std::set<uint32_t> frames;
-  for (std::size_t t = 0; t + 1 < T; ++t) {
-    if (change[t] > threshold && (near[t] || near[t + 1])) {
-      frames.insert(uint32_t(t));
-      frames.insert(uint32_t(t + 1));
-    }
-  }
-  char text[200];
+  const std::size_t found_first = first, found_last = last;
+  while (first < last && !near[first]) ++first;
+  while (last > first && !near[last]) --last;
+  for (std::size_t t = first; t <= last; ++t) out.frames.push_back(uint32_t(t));
+
+  char text[400];
   std::snprintf(text, sizeof text,
-                "mask change at %u px > %.4f (3x the lower-quartile change %.4f, at least 0.003) "
-                "with a palm within %.1f mask pixels of the mask",
-                reduced_size, threshold, noise, radius);
+                "the frames whose mask (at %u px) differs from both the state before and the "
+                "state after them, at %.4f per frame inside (%.2fx the lower-quartile change "
+                "between frames %.4f, at least 0.003), widened by one frame at each end",
+                reduced_size, cost, kWindowFrameCost, noise);
   out.how = text;
-  if (frames.empty()) {
-    for (std::size_t t = 0; t < T; ++t) {
-      if (near[t]) frames.insert(uint32_t(t));
-    }
-    out.how += frames.empty() ? "; none: no window" : "; none: frames with a palm near the mask";
-  }
-  // One interaction: the frames found, with gaps of up to 3 frames filled, and of the runs
-  // that leaves the longest (the first of equals). A D3D-HOI video shows one opening or
-  // closing; a frame apart from it is mask noise next to a palm, and there the contact term
-  // would pull the part to a hand that does not touch it (a benchmark oven's door opened
-  // 20 degrees at frame 0 for a spurious window frame 0). Measured on the 9 benchmark videos
-  // (bench-accuracy.sh --videos 1): mean Jaccard overlap with the truth's window 0.596 ->
-  // 0.646, the oven's spurious frames 0, 1 and 35 gone.
-  if (!frames.empty()) {
-    const std::vector<uint32_t> found(frames.begin(), frames.end());
-    constexpr uint32_t kGap = 3;
-    uint32_t best_first = found[0], best_last = found[0], first = found[0];
-    for (std::size_t i = 1; i <= found.size(); ++i) {
-      if (i < found.size() && found[i] - found[i - 1] <= kGap + 1) continue;
-      if (found[i - 1] - first > best_last - best_first) best_first = first, best_last = found[i - 1];
-      if (i < found.size()) first = found[i];
-    }
-    if (best_first != found.front() || best_last != found.back() ||
-        found.size() != best_last - best_first + 1) {
-      std::snprintf(text, sizeof text, "; kept the longest run, gaps of up to %u filled: %u-%u",
-                    kGap, best_first, best_last);
-      out.how += text;
-    }
-    for (uint32_t t = best_first; t <= best_last; ++t) out.frames.push_back(t);
+  if (first != found_first || last != found_last) {
+    std::snprintf(text, sizeof text, "; %zu-%zu trimmed to %zu-%zu (no palm within %.1f mask "
+                  "pixels of the mask at the ends)", found_first, found_last, first, last, radius);
+    out.how += text;
   }
   return out;
 }
@@ -236,7 +254,7 @@ FitResult fit_video(const Video& input_video,
                                      : "no CAD model for category '" + video.category + "'");
   }
 
-  // The window (inferred from the masks and the human track).
+  // The human track and the interaction window.
   HumanTrack human = fit_human(video, fx, fy, options.ground);
   std::optional<std::vector<uint32_t>> gt_window;
   if (video.part_motion) gt_window = gt_interaction_frames(*video.part_motion, video.category);
@@ -249,7 +267,8 @@ FitResult fit_video(const Video& input_video,
     window = *gt_window;
     window_how = "ground truth (jointstate.txt, the reference's rule)";
   } else {
-    InferredWindow inferred = infer_interaction_frames(video, human);
+    // From the video's own masks: the window does not depend on --mask-size.
+    InferredWindow inferred = infer_interaction_frames(input_video);
     window = inferred.frames;
     window_how = inferred.how;
   }
