@@ -125,32 +125,22 @@ InferredWindow infer_interaction_frames(const Video& video) {
   const std::vector<std::vector<float>> masks =
       reduce_masks(video.masks, uint32_t(size), reduced_size);
   const std::size_t n = masks[0].size();
+  std::vector<std::vector<uint8_t>> bits(T, std::vector<uint8_t>(n, 0));
+  for (std::size_t t = 0; t < T; ++t)
+    for (std::size_t i = 0; i < n; ++i) bits[t][i] = masks[t][i] > 0 ? 1 : 0;
   // |A xor B| / |A or B| of frame t's mask and a mask m (0 when both are empty).
   auto distance = [&](std::size_t t, const std::vector<uint8_t>& m) {
     double x = 0, u = 0;
     for (std::size_t i = 0; i < n; ++i) {
-      const bool a = masks[t][i] > 0, b = m[i] != 0;
-      x += a != b;
-      u += a || b;
+      x += bits[t][i] != m[i];
+      u += bits[t][i] | m[i];
     }
     return u > 0 ? x / u : 0.0;
-  };
-  // The majority mask of frames [lo, hi) (a pixel is 1 when at least half the frames have it).
-  auto majority = [&](std::size_t lo, std::size_t hi) {
-    std::vector<uint8_t> m(n, 0);
-    for (std::size_t i = 0; i < n; ++i) {
-      uint32_t count = 0;
-      for (std::size_t t = lo; t < hi; ++t) count += masks[t][i] > 0 ? 1 : 0;
-      m[i] = 2 * count >= hi - lo ? 1 : 0;
-    }
-    return m;
   };
   // The noise level: the lower quartile of the changes between consecutive frames (at least
   // a quarter of a video is still), and a floor of 0.3 % (clean masks do not change at all).
   std::vector<double> change(T - 1, 0.0);
-  for (std::size_t t = 0; t + 1 < T; ++t) {
-    change[t] = distance(t, std::vector<uint8_t>(masks[t + 1].begin(), masks[t + 1].end()));
-  }
+  for (std::size_t t = 0; t + 1 < T; ++t) change[t] = distance(t, bits[t + 1]);
   std::vector<double> sorted = change;
   std::sort(sorted.begin(), sorted.end());
   const double noise = sorted[sorted.size() / 4];
@@ -159,14 +149,24 @@ InferredWindow infer_interaction_frames(const Video& video) {
   // interaction, and the state after it: it minimises the frames' distances before a to their
   // majority mask, after b to theirs, plus `cost` per frame inside. A frame joins the window
   // when its mask differs from both states by more than about the noise of a still frame.
+  // A state's majority mask: a pixel is 1 when at least half its frames have it; the counts
+  // grow by one frame per candidate end.
   std::vector<double> before(T + 1, 0.0), after(T, 0.0);  // frames < a; frames > b
+  std::vector<uint32_t> count(n, 0);
+  std::vector<uint8_t> state(n, 0);
+  auto set_state = [&](std::size_t frames) {
+    for (std::size_t i = 0; i < n; ++i) state[i] = 2 * count[i] >= frames ? 1 : 0;
+  };
   for (std::size_t a = 1; a <= T; ++a) {
-    const std::vector<uint8_t> m = majority(0, a);
-    for (std::size_t t = 0; t < a; ++t) before[a] += distance(t, m);
+    for (std::size_t i = 0; i < n; ++i) count[i] += bits[a - 1][i];
+    set_state(a);
+    for (std::size_t t = 0; t < a; ++t) before[a] += distance(t, state);
   }
-  for (std::size_t b = 0; b + 1 < T; ++b) {
-    const std::vector<uint8_t> m = majority(b + 1, T);
-    for (std::size_t t = b + 1; t < T; ++t) after[b] += distance(t, m);
+  std::fill(count.begin(), count.end(), 0u);
+  for (std::size_t b = T - 1; b-- > 0;) {
+    for (std::size_t i = 0; i < n; ++i) count[i] += bits[b + 1][i];
+    set_state(T - 1 - b);
+    for (std::size_t t = b + 1; t < T; ++t) after[b] += distance(t, state);
   }
   double best = std::numeric_limits<double>::infinity();
   std::size_t first = 0, last = 0;
