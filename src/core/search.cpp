@@ -82,8 +82,8 @@ double reference_size_guess(std::string_view category, std::string_view cad_id) 
 std::vector<std::vector<float>> reduce_masks(const std::vector<std::vector<float>>& masks,
                                              uint32_t mask_size, uint32_t size) {
   if (size == 0 || mask_size % size != 0) {
-    throw bad_input("--mask-size " + std::to_string(size) + " does not divide the video's mask size " +
-                    std::to_string(mask_size));
+    throw bad_input("--mask-size " + std::to_string(size) +
+                    " does not divide the video's mask size " + std::to_string(mask_size));
   }
   const uint32_t f = mask_size / size;
   std::vector<std::vector<float>> out;
@@ -212,38 +212,21 @@ InferredWindow infer_interaction_frames(const Video& video) {
   return out;
 }
 
-FitResult fit_video(const Video& input_video,
-                    const std::vector<std::shared_ptr<const ArticulatedModel>>& all_models,
-                    Rasterizer& rasterizer, const SearchOptions& options) {
-  std::optional<Video> reduced;
-  if (options.mask_size != 0 && options.mask_size != uint32_t(input_video.mask_size)) {
-    reduced = input_video;
-    reduced->masks = reduce_masks(input_video.masks, uint32_t(input_video.mask_size),
-                                  options.mask_size);
-    reduced->mask_size = int(options.mask_size);
-  }
-  const Video& video = reduced ? *reduced : input_video;
-  const auto start = std::chrono::steady_clock::now();
-  auto elapsed = [&] {
-    return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-  };
-  if (!video.usable()) throw bad_input(video.dir.string() + ": the video has errors");
-  if (options.iterations == 0) throw bad_input("--iters must be at least 1");
-  const uint32_t T = uint32_t(video.frame_count());
+namespace {
 
-  // Focal length.
-  double fx = 0, fy = 0;
-  if (const auto focal = video.focal()) {
-    fx = (*focal)[0], fy = (*focal)[1];
-  } else if (options.focal) {
-    fx = fy = *options.focal;
-  } else {
-    throw bad_input(video.dir.string() +
-                    ": no focal length (no 3d_info.txt); give one with --focal PIXELS");
-  }
+using Models = std::vector<std::shared_ptr<const ArticulatedModel>>;
 
-  // Models.
-  std::vector<std::shared_ptr<const ArticulatedModel>> models;
+// The focal length (full-resolution pixels): 3d_info.txt's, else SearchOptions::focal.
+std::array<double, 2> focal_length(const Video& video, const SearchOptions& options) {
+  if (const auto focal = video.focal()) return *focal;
+  if (options.focal) return {*options.focal, *options.focal};
+  throw bad_input(video.dir.string() +
+                  ": no focal length (no 3d_info.txt); give one with --focal PIXELS");
+}
+
+// The models the search may choose from (SearchOptions::model_id).
+Models chosen_models(const Models& all_models, const Video& video, const SearchOptions& options) {
+  Models models;
   for (const auto& model : all_models) {
     if (options.model_id && model->id != *options.model_id) continue;
     models.push_back(model);
@@ -253,40 +236,38 @@ FitResult fit_video(const Video& input_video,
                                            video.category + "'"
                                      : "no CAD model for category '" + video.category + "'");
   }
+  return models;
+}
 
-  // The human track and the interaction window.
-  HumanTrack human = fit_human(video, fx, fy, options.ground);
-  std::optional<std::vector<uint32_t>> gt_window;
-  if (video.part_motion) gt_window = gt_interaction_frames(*video.part_motion, video.category);
-  std::vector<uint32_t> window;
-  std::string window_how;
+// The interaction frames the human-object terms use (SearchOptions::window), how they were
+// found, and the reference's rule on jointstate.txt when the video has one.
+struct Window {
+  std::vector<uint32_t> frames;
+  std::string how;
+  std::optional<std::vector<uint32_t>> truth;
+};
+
+Window interaction_window(const Video& video, const SearchOptions& options) {
+  Window window;
+  if (video.part_motion) {
+    window.truth = gt_interaction_frames(*video.part_motion, video.category);
+  }
   if (options.window == WindowMode::Gt) {
-    if (!gt_window) {
-      throw bad_input(video.dir.string() + ": --window gt needs jointstate.txt");
-    }
-    window = *gt_window;
-    window_how = "ground truth (jointstate.txt, the reference's rule)";
+    if (!window.truth) throw bad_input(video.dir.string() + ": --window gt needs jointstate.txt");
+    window.frames = *window.truth;
+    window.how = "ground truth (jointstate.txt, the reference's rule)";
   } else {
-    // From the video's own masks: the window does not depend on --mask-size.
-    InferredWindow inferred = infer_interaction_frames(input_video);
-    window = inferred.frames;
-    window_how = inferred.how;
+    InferredWindow inferred = infer_interaction_frames(video);
+    window.frames = std::move(inferred.frames);
+    window.how = std::move(inferred.how);
   }
-  FitProblem problem =
-      make_video_problem(video, fx, fy, window, options.weights, options.iterations, human);
-  problem.depth_mode = options.depth;
-  problem.motion_steps = options.motion_steps;
-  problem.sigma = options.sigma;
-  problem.sigma_final = options.sigma;
-  if (options.sigma_final_px2 > 0) {
-    const double half = 0.5 * double(problem.mask_size);
-    problem.sigma_final = std::min(options.sigma, options.sigma_final_px2 / (half * half));
-  }
-  problem.anneal_begin = uint32_t(std::lround(options.anneal_begin * options.iterations));
-  problem.anneal_end = std::max(problem.anneal_begin,
-                                uint32_t(std::lround(options.anneal_end * options.iterations)));
+  return window;
+}
 
-  // Combinations.
+// Every combination of the models' movable parts x hands x contact vertices (SearchOptions
+// part and hand restrict them), their scale ratios the reference's size guesses.
+std::vector<Combination> make_combinations(const Models& models, const std::string& category,
+                                           const SearchOptions& options) {
   std::vector<Combination> combos;
   for (uint32_t mi = 0; mi < models.size(); ++mi) {
     const ArticulatedModel& model = *models[mi];
@@ -306,7 +287,7 @@ FitResult fit_video(const Video& input_video,
           combo.contact_vertex = contact;
           for (int k = 0; k < 3; ++k) {
             combo.ratio[k] = double(box.max[k] - box.min[k]) *
-                             reference_size_guess(video.category, model.id);
+                             reference_size_guess(category, model.id);
           }
           combos.push_back(combo);
         }
@@ -317,152 +298,304 @@ FitResult fit_video(const Video& input_video,
     throw bad_input("no combination to search (no movable part with contact vertices" +
                     std::string(options.part ? " matches --part" : "") + ")");
   }
-  const std::size_t C = combos.size();
+  return combos;
+}
 
-  // Initial parameters.
-  std::vector<double> initial(P::size(T), 0.0);
-  initial[P::kR6 + 0] = 1, initial[P::kR6 + 4] = 1;
-  initial[P::kContactR6 + 0] = 1, initial[P::kContactR6 + 4] = 1;
-  initial[P::kX + 2] = 2.5;
-  for (int k = 0; k < 3; ++k) initial[P::kScale + k] = 1.0;
-  double auto_depth = 250.0;
-  std::optional<double> auto_height_px;  // the masks' box diagonal (full-resolution pixels)
-  if (options.init != InitMode::Reference) {
-    Vec3d facing{}, ground{};
-    double depth = 0;
-    int n_depth = 0;
-    for (uint32_t t = 0; t < T; ++t) {
-      if (!human.translation_cm[t]) continue;
-      const bool care = std::find(window.begin(), window.end(), t) != window.end();
-      if (human.ground[t]) {
-        for (int k = 0; k < 3; ++k) ground[k] += (*human.ground[t])[k];
-      }
-      if (human.facing[t] && (care || window.empty())) {
-        for (int k = 0; k < 3; ++k) facing[k] += (*human.facing[t])[k];
-      }
-      if (care || window.empty()) {
-        depth += (*human.translation_cm[t])[2];
-        ++n_depth;
-      }
-    }
-    const Vec3d up = normalized(ground);
-    Vec3d front = facing;
-    const double along = front[0] * up[0] + front[1] * up[1] + front[2] * up[2];
-    for (int k = 0; k < 3; ++k) front[k] -= along * up[k];
-    front = normalized(front);
-    const double front_norm = std::sqrt(front[0] * front[0] + front[1] * front[1] + front[2] * front[2]);
-    const double up_norm = std::sqrt(up[0] * up[0] + up[1] * up[1] + up[2] * up[2]);
-    if (front_norm > 0.5 && up_norm > 0.5) {
-      // R e_y = -up, R e_z = front, R e_x = R e_y x R e_z.
-      const Vec3d ey{-up[0], -up[1], -up[2]};
-      const Vec3d ex{ey[1] * front[2] - ey[2] * front[1], ey[2] * front[0] - ey[0] * front[2],
-                     ey[0] * front[1] - ey[1] * front[0]};
-      const Mat3d R{{{ex[0], ey[0], front[0]}, {ex[1], ey[1], front[1]}, {ex[2], ey[2], front[2]}}};
-      const std::array<double, 6> r6 = rotation_6d_from_matrix(R);
-      std::copy(r6.begin(), r6.end(), initial.begin() + P::kR6);
-    }
-    if (n_depth > 0) auto_depth = depth / n_depth;
-    initial[P::kX + 2] = auto_depth / 100.0;
-    if (problem.mask_center) {
-      const int side = std::max(video.width, video.height);
-      const double u = (*problem.mask_center)[0] - 0.5 * (side - video.width);
-      const double v = (*problem.mask_center)[1] - 0.5 * (side - video.height);
-      initial[P::kX + 0] = (u - problem.camera.cx) * auto_depth / fx / 100.0;
-      initial[P::kX + 1] = (v - problem.camera.cy) * auto_depth / fy / 100.0;
-    }
-    // The mask box's diagonal (median over non-empty masks), in full-resolution pixels.
-    std::vector<double> diagonals;
-    for (const auto& mask : video.masks) {
-      int x0 = video.mask_size, x1 = -1, y0 = video.mask_size, y1 = -1;
-      for (int y = 0; y < video.mask_size; ++y) {
-        for (int x = 0; x < video.mask_size; ++x) {
-          if (mask[std::size_t(y) * video.mask_size + x] > 0) {
-            x0 = std::min(x0, x), x1 = std::max(x1, x);
-            y0 = std::min(y0, y), y1 = std::max(y1, y);
-          }
+// The reference's start (search.hpp: identity rotations, (0, 0, 250) cm, motion 0, unit
+// scale multipliers).
+std::vector<double> reference_start(uint32_t frames) {
+  std::vector<double> p(P::size(frames), 0.0);
+  p[P::kR6 + 0] = 1, p[P::kR6 + 4] = 1;
+  p[P::kContactR6 + 0] = 1, p[P::kContactR6 + 4] = 1;
+  p[P::kX + 2] = 2.5;
+  for (int k = 0; k < 3; ++k) p[P::kScale + k] = 1.0;
+  return p;
+}
+
+// x and y (m) of the point at depth z (cm) that projects to the masks' box centre.
+std::array<double, 2> centre_at_depth(const Video& video, const FitProblem& problem, double z,
+                                      double fx, double fy) {
+  const int side = std::max(video.width, video.height);
+  const double u = (*problem.mask_center)[0] - 0.5 * (side - video.width);
+  const double v = (*problem.mask_center)[1] - 0.5 * (side - video.height);
+  return {(u - problem.camera.cx) * z / fx / 100.0, (v - problem.camera.cy) * z / fy / 100.0};
+}
+
+// The masks' box diagonal (median over non-empty masks), in full-resolution pixels.
+std::optional<double> mask_box_diagonal(const Video& video) {
+  std::vector<double> diagonals;
+  for (const auto& mask : video.masks) {
+    int x0 = video.mask_size, x1 = -1, y0 = video.mask_size, y1 = -1;
+    for (int y = 0; y < video.mask_size; ++y) {
+      for (int x = 0; x < video.mask_size; ++x) {
+        if (mask[std::size_t(y) * video.mask_size + x] > 0) {
+          x0 = std::min(x0, x), x1 = std::max(x1, x);
+          y0 = std::min(y0, y), y1 = std::max(y1, y);
         }
       }
-      if (y1 >= y0) diagonals.push_back(std::hypot(double(x1 - x0 + 1), double(y1 - y0 + 1)));
     }
-    if (!diagonals.empty()) {
-      std::sort(diagonals.begin(), diagonals.end());
-      auto_height_px = diagonals[diagonals.size() / 2] *
-                       double(std::max(video.width, video.height)) / video.mask_size;
-    }
+    if (y1 >= y0) diagonals.push_back(std::hypot(double(x1 - x0 + 1), double(y1 - y0 + 1)));
   }
-  std::vector<std::vector<double>> params(C, initial);
-  if (options.init != InitMode::Reference) {
-    // Per combination: the object's front is where the chosen palm touches it, so its centre
-    // lies half its depth beyond the palm. With a uniform scale s that makes the model's
-    // front diagonal (x-y extent) as long as the masks' box diagonal d_px at depth z,
-    // s = d_px z / (f e_xy), the centre's depth solves z = z_palm + s e_z / 2, i.e.
-    // z = z_palm / (1 - d_px e_z / (2 f e_xy)). Without palms: the body's depth.
-    for (std::size_t c = 0; c < C; ++c) {
-      const Aabb box = bounding_box(*models[combos[c].model]);
-      const double ey = std::max(1e-6, std::hypot(double(box.max[0] - box.min[0]),
-                                                   double(box.max[1] - box.min[1])));
-      const double ez = std::max(0.0, double(box.max[2] - box.min[2]));
-      double palm = 0;
-      int n = 0;
-      for (uint32_t t : window) {
-        if (const auto& q = human.palm_cm[int(combos[c].hand)][t]) palm += (*q)[2], ++n;
-      }
-      double z = auto_depth;
-      if (n > 0 && auto_height_px) {
-        const double k = *auto_height_px * ez / (2.0 * fy * ey);
-        z = palm / n / std::max(0.2, 1.0 - k);
-      } else if (n > 0) {
-        z = palm / n;
-      }
-      std::vector<double>& p = params[c];
-      p[P::kX + 2] = z / 100.0;
-      if (problem.mask_center) {
-        const int side = std::max(video.width, video.height);
-        const double u = (*problem.mask_center)[0] - 0.5 * (side - video.width);
-        const double v = (*problem.mask_center)[1] - 0.5 * (side - video.height);
-        p[P::kX + 0] = (u - problem.camera.cx) * z / fx / 100.0;
-        p[P::kX + 1] = (v - problem.camera.cy) * z / fy / 100.0;
-      }
-      if (auto_height_px) {
-        const double height_cm = *auto_height_px * z / fy;
-        for (int k = 0; k < 3; ++k) combos[c].ratio[k] = height_cm / ey;
-      }
-    }
-  }
+  if (diagonals.empty()) return std::nullopt;
+  std::sort(diagonals.begin(), diagonals.end());
+  return diagonals[diagonals.size() / 2] * double(std::max(video.width, video.height)) /
+         video.mask_size;
+}
 
-  if (options.init == InitMode::Truth) {
-    if (!video.annotation || !video.part_motion) {
-      throw bad_input(video.dir.string() + ": --init gt needs 3d_info.txt and jointstate.txt");
+// --init auto's start shared by all combinations (search.hpp): the rotation from the
+// person's facing and ground normals, the depth of the body over the window, x and y from
+// the masks' box centre at that depth. Returns that depth (cm; 250 without a person).
+double start_from_person(const Video& video, const FitProblem& problem, const HumanTrack& human,
+                         const std::vector<uint32_t>& window, double fx, double fy,
+                         std::vector<double>& initial) {
+  Vec3d facing{}, ground{};
+  double depth = 0;
+  int n_depth = 0;
+  for (uint32_t t = 0; t < video.frame_count(); ++t) {
+    if (!human.translation_cm[t]) continue;
+    const bool care = std::find(window.begin(), window.end(), t) != window.end();
+    if (human.ground[t]) {
+      for (int k = 0; k < 3; ++k) ground[k] += (*human.ground[t])[k];
     }
-    const ObjectAnnotation& a = *video.annotation;
-    const std::array<double, 6> r6 =
-        rotation_6d_from_matrix(rotation_from_euler_xyz(a.pitch, a.yaw, a.roll));
-    std::size_t started = 0;
-    for (std::size_t c = 0; c < C; ++c) {
-      const ArticulatedModel& model = *models[combos[c].model];
-      if (model.id != a.cad_model_id || combos[c].part != a.part_id) continue;
-      const Aabb box = bounding_box(model);
-      const bool prismatic = model.joints[combos[c].part].type == JointType::Prismatic;
-      std::vector<double>& p = params[c];
-      std::copy(r6.begin(), r6.end(), p.begin() + P::kR6);
-      for (int k = 0; k < 3; ++k) {
-        p[P::kX + k] = a.translation_m[k];  // cm / 100
-        p[P::kScale + k] =
-            a.dimensions_cm[k] / std::max(1e-9, double(box.max[k] - box.min[k])) / combos[c].ratio[k];
-      }
-      for (uint32_t t = 0; t < T; ++t) {
-        const double m = (*video.part_motion)[t];
-        p[P::kMotion + t] = prismatic ? m / 100.0 : m * std::numbers::pi / 180.0;
-      }
-      p = raw_motion(problem, p);
-      ++started;
+    if (human.facing[t] && (care || window.empty())) {
+      for (int k = 0; k < 3; ++k) facing[k] += (*human.facing[t])[k];
     }
-    if (started == 0) {
-      throw bad_input(video.dir.string() + ": --init gt: the true model " + a.cad_model_id +
-                      " part " + std::to_string(a.part_id) + " is not among the combinations");
+    if (care || window.empty()) {
+      depth += (*human.translation_cm[t])[2];
+      ++n_depth;
     }
   }
+  const Vec3d up = normalized(ground);
+  Vec3d front = facing;
+  const double along = front[0] * up[0] + front[1] * up[1] + front[2] * up[2];
+  for (int k = 0; k < 3; ++k) front[k] -= along * up[k];
+  front = normalized(front);
+  const double front_norm =
+      std::sqrt(front[0] * front[0] + front[1] * front[1] + front[2] * front[2]);
+  const double up_norm = std::sqrt(up[0] * up[0] + up[1] * up[1] + up[2] * up[2]);
+  if (front_norm > 0.5 && up_norm > 0.5) {
+    // R e_y = -up, R e_z = front, R e_x = R e_y x R e_z.
+    const Vec3d ey{-up[0], -up[1], -up[2]};
+    const Vec3d ex{ey[1] * front[2] - ey[2] * front[1], ey[2] * front[0] - ey[0] * front[2],
+                   ey[0] * front[1] - ey[1] * front[0]};
+    const Mat3d R{{{ex[0], ey[0], front[0]}, {ex[1], ey[1], front[1]}, {ex[2], ey[2], front[2]}}};
+    const std::array<double, 6> r6 = rotation_6d_from_matrix(R);
+    std::copy(r6.begin(), r6.end(), initial.begin() + P::kR6);
+  }
+  const double auto_depth = n_depth > 0 ? depth / n_depth : 250.0;
+  initial[P::kX + 2] = auto_depth / 100.0;
+  if (problem.mask_center) {
+    const std::array<double, 2> xy = centre_at_depth(video, problem, auto_depth, fx, fy);
+    initial[P::kX + 0] = xy[0], initial[P::kX + 1] = xy[1];
+  }
+  return auto_depth;
+}
 
+// --init auto per combination: the object's front is where the chosen palm touches it, so
+// its centre lies half its depth beyond the palm. With a uniform scale s that makes the
+// model's front diagonal (x-y extent) as long as the masks' box diagonal d_px at depth z,
+// s = d_px z / (f e_xy), the centre's depth solves z = z_palm + s e_z / 2, i.e.
+// z = z_palm / (1 - d_px e_z / (2 f e_xy)). Without palms: the body's depth.
+void place_at_palm(const Video& video, const FitProblem& problem, const HumanTrack& human,
+                   const std::vector<uint32_t>& window, double fx, double fy, double body_depth,
+                   std::optional<double> diagonal_px, const ArticulatedModel& model,
+                   Combination& combo, std::vector<double>& p) {
+  const Aabb box = bounding_box(model);
+  const double ey = std::max(1e-6, std::hypot(double(box.max[0] - box.min[0]),
+                                               double(box.max[1] - box.min[1])));
+  const double ez = std::max(0.0, double(box.max[2] - box.min[2]));
+  double palm = 0;
+  int n = 0;
+  for (uint32_t t : window) {
+    if (const auto& q = human.palm_cm[int(combo.hand)][t]) palm += (*q)[2], ++n;
+  }
+  double z = body_depth;
+  if (n > 0 && diagonal_px) {
+    const double k = *diagonal_px * ez / (2.0 * fy * ey);
+    z = palm / n / std::max(0.2, 1.0 - k);
+  } else if (n > 0) {
+    z = palm / n;
+  }
+  p[P::kX + 2] = z / 100.0;
+  if (problem.mask_center) {
+    const std::array<double, 2> xy = centre_at_depth(video, problem, z, fx, fy);
+    p[P::kX + 0] = xy[0], p[P::kX + 1] = xy[1];
+  }
+  if (diagonal_px) {
+    const double height_cm = *diagonal_px * z / fy;
+    for (int k = 0; k < 3; ++k) combo.ratio[k] = height_cm / ey;
+  }
+}
+
+// --init gt: the true model's and part's combinations start at the ground truth.
+void start_at_truth(const Video& video, const FitProblem& problem, const Models& models,
+                    const std::vector<Combination>& combos,
+                    std::vector<std::vector<double>>& params) {
+  if (!video.annotation || !video.part_motion) {
+    throw bad_input(video.dir.string() + ": --init gt needs 3d_info.txt and jointstate.txt");
+  }
+  const ObjectAnnotation& a = *video.annotation;
+  const std::array<double, 6> r6 =
+      rotation_6d_from_matrix(rotation_from_euler_xyz(a.pitch, a.yaw, a.roll));
+  std::size_t started = 0;
+  for (std::size_t c = 0; c < combos.size(); ++c) {
+    const ArticulatedModel& model = *models[combos[c].model];
+    if (model.id != a.cad_model_id || combos[c].part != a.part_id) continue;
+    const Aabb box = bounding_box(model);
+    const bool prismatic = model.joints[combos[c].part].type == JointType::Prismatic;
+    std::vector<double>& p = params[c];
+    std::copy(r6.begin(), r6.end(), p.begin() + P::kR6);
+    for (int k = 0; k < 3; ++k) {
+      p[P::kX + k] = a.translation_m[k];  // cm / 100
+      p[P::kScale + k] =
+          a.dimensions_cm[k] / std::max(1e-9, double(box.max[k] - box.min[k])) / combos[c].ratio[k];
+    }
+    for (uint32_t t = 0; t < video.frame_count(); ++t) {
+      const double m = (*video.part_motion)[t];
+      p[P::kMotion + t] = prismatic ? m / 100.0 : m * std::numbers::pi / 180.0;
+    }
+    p = raw_motion(problem, p);
+    ++started;
+  }
+  if (started == 0) {
+    throw bad_input(video.dir.string() + ": --init gt: the true model " + a.cad_model_id +
+                    " part " + std::to_string(a.part_id) + " is not among the combinations");
+  }
+}
+
+// The initial parameters of every combination (SearchOptions::init); --init auto also sets
+// the combinations' scale ratios.
+std::vector<std::vector<double>> initial_parameters(const Video& video, const FitProblem& problem,
+                                                    const HumanTrack& human,
+                                                    const std::vector<uint32_t>& window,
+                                                    double fx, double fy, const Models& models,
+                                                    std::vector<Combination>& combos,
+                                                    InitMode init) {
+  std::vector<double> initial = reference_start(uint32_t(video.frame_count()));
+  double body_depth = 250.0;
+  std::optional<double> diagonal_px;
+  if (init != InitMode::Reference) {
+    body_depth = start_from_person(video, problem, human, window, fx, fy, initial);
+    diagonal_px = mask_box_diagonal(video);
+  }
+  std::vector<std::vector<double>> params(combos.size(), initial);
+  if (init != InitMode::Reference) {
+    for (std::size_t c = 0; c < combos.size(); ++c) {
+      place_at_palm(video, problem, human, window, fx, fy, body_depth, diagonal_px,
+                    *models[combos[c].model], combos[c], params[c]);
+    }
+  }
+  if (init == InitMode::Truth) start_at_truth(video, problem, models, combos, params);
+  return params;
+}
+
+// The combinations in ranking order (SearchOptions::selection): by the selection energy,
+// with ModelByMask first by the lowest mask term its model's combinations reach; failed
+// ones last.
+std::vector<std::size_t> rank_combinations(const std::vector<Combination>& combos,
+                                           std::size_t model_count,
+                                           const std::vector<bool>& failed,
+                                           const std::vector<std::optional<TermValues>>& terms,
+                                           SelectionMode mode) {
+  const bool with_size = mode == SelectionMode::Reference;
+  const auto selection = [&](std::size_t c) { return terms[c]->selection(with_size); };
+  std::vector<double> model_mask(model_count, std::numeric_limits<double>::infinity());
+  for (std::size_t c = 0; c < combos.size(); ++c) {
+    double& m = model_mask[combos[c].model];
+    if (!failed[c]) m = std::min(m, terms[c]->mask);
+  }
+  const bool by_mask = mode == SelectionMode::ModelByMask;
+  std::vector<std::size_t> order(combos.size());
+  std::iota(order.begin(), order.end(), 0);
+  std::stable_sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) {
+    if (failed[a] != failed[b]) return !failed[a];
+    if (failed[a]) return false;
+    const std::size_t ma = combos[a].model, mb = combos[b].model;
+    if (by_mask && ma != mb) {
+      if (model_mask[ma] != model_mask[mb]) return model_mask[ma] < model_mask[mb];
+      return ma < mb;
+    }
+    return selection(a) < selection(b);
+  });
+  return order;
+}
+
+// result.json's settings: everything that chose this result besides the inputs.
+std::string settings_json(const SearchOptions& options, const FitProblem& problem,
+                          const std::string& window_how, double fx) {
+  nlohmann::json settings;
+  nlohmann::json weights = nlohmann::json::object();
+  for (const WeightField& field : kWeightFields) {
+    weights[std::string(field.name)] = options.weights.*(field.member);
+  }
+  settings["weights"] = weights;
+  settings["sigma"] = options.sigma;
+  settings["sigma_final"] = problem.sigma_final;
+  settings["sigma_anneal_iterations"] = {problem.anneal_begin, problem.anneal_end};
+  settings["mask_size"] = problem.mask_size;
+  settings["iterations"] = options.iterations;
+  settings["lr"] = options.lr;
+  settings["init"] = kInitNames[size_t(options.init)];
+  settings["selection"] = kSelectionNames[size_t(options.selection)];
+  settings["motion"] = kMotionNames[options.motion_steps ? 1 : 0];
+  settings["ground"] = kGroundNames[size_t(options.ground)];
+  settings["window"] = kWindowNames[size_t(options.window)];
+  settings["window_how"] = window_how;
+  settings["depth"] = kDepthNames[size_t(options.depth)];
+  settings["focal_px"] = fx;
+  settings["hoifit_version"] = "0.1.0";
+  return settings.dump();
+}
+
+}  // namespace
+
+FitResult fit_video(const Video& input_video, const Models& all_models, Rasterizer& rasterizer,
+                    const SearchOptions& options) {
+  std::optional<Video> reduced;
+  if (options.mask_size != 0 && options.mask_size != uint32_t(input_video.mask_size)) {
+    reduced = input_video;
+    reduced->masks = reduce_masks(input_video.masks, uint32_t(input_video.mask_size),
+                                  options.mask_size);
+    reduced->mask_size = int(options.mask_size);
+  }
+  const Video& video = reduced ? *reduced : input_video;
+  const auto start = std::chrono::steady_clock::now();
+  auto elapsed = [&] {
+    return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  };
+  if (!video.usable()) throw bad_input(video.dir.string() + ": the video has errors");
+  if (options.iterations == 0) throw bad_input("--iters must be at least 1");
+  const uint32_t T = uint32_t(video.frame_count());
+  const auto [fx, fy] = focal_length(video, options);
+  const Models models = chosen_models(all_models, video, options);
+
+  // The human track (once per video, shared by every combination) and the interaction
+  // window, from the video's own masks whatever --mask-size.
+  const HumanTrack human = fit_human(video, fx, fy, options.ground);
+  const Window window = interaction_window(input_video, options);
+
+  FitProblem problem =
+      make_video_problem(video, fx, fy, window.frames, options.weights, options.iterations, human);
+  problem.depth_mode = options.depth;
+  problem.motion_steps = options.motion_steps;
+  problem.sigma = options.sigma;
+  problem.sigma_final = options.sigma;
+  if (options.sigma_final_px2 > 0) {
+    const double half = 0.5 * double(problem.mask_size);
+    problem.sigma_final = std::min(options.sigma, options.sigma_final_px2 / (half * half));
+  }
+  problem.anneal_begin = uint32_t(std::lround(options.anneal_begin * options.iterations));
+  problem.anneal_end = std::max(problem.anneal_begin,
+                                uint32_t(std::lround(options.anneal_end * options.iterations)));
+
+  std::vector<Combination> combos = make_combinations(models, video.category, options);
+  const std::size_t C = combos.size();
+  std::vector<std::vector<double>> params =
+      initial_parameters(video, problem, human, window.frames, fx, fy, models, combos,
+                         options.init);
+
+  // The search: one batch of all active combinations x all frames per iteration, Adam on the
+  // host for each combination.
   BatchEnergy energy(problem, models, rasterizer, options.threads);
   std::vector<Adam> adam(C);
   std::vector<bool> failed(C, false);
@@ -537,28 +670,8 @@ FitResult fit_video(const Video& input_video,
     final_terms[c] = results[i].terms;
     final_total[c] = results[i].total;
   }
-
-  // Ranking (SearchOptions::selection): by the selection energy, with ModelByMask first by
-  // the lowest mask term its model's combinations reach.
-  const auto selection = [&](std::size_t c) { return final_terms[c]->selection(with_size); };
-  std::vector<double> model_mask(models.size(), std::numeric_limits<double>::infinity());
-  for (std::size_t c = 0; c < C; ++c) {
-    double& m = model_mask[combos[c].model];
-    if (!failed[c]) m = std::min(m, final_terms[c]->mask);
-  }
-  const bool by_mask = options.selection == SelectionMode::ModelByMask;
-  std::vector<std::size_t> order(C);
-  std::iota(order.begin(), order.end(), 0);
-  std::stable_sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) {
-    if (failed[a] != failed[b]) return !failed[a];
-    if (failed[a]) return false;
-    const std::size_t ma = combos[a].model, mb = combos[b].model;
-    if (by_mask && ma != mb) {
-      if (model_mask[ma] != model_mask[mb]) return model_mask[ma] < model_mask[mb];
-      return ma < mb;
-    }
-    return selection(a) < selection(b);
-  });
+  const std::vector<std::size_t> order =
+      rank_combinations(combos, models.size(), failed, final_terms, options.selection);
   if (failed[order[0]]) {
     throw internal_error("every combination failed (" + failure[order[0]] + ")");
   }
@@ -568,6 +681,7 @@ FitResult fit_video(const Video& input_video,
   result.category = video.category;
   result.frames = T;
   result.mask_size = uint32_t(video.mask_size);
+  const auto selection = [&](std::size_t c) { return final_terms[c]->selection(with_size); };
   for (std::size_t c : order) {
     CombinationResult r;
     const ArticulatedModel& model = *models[combos[c].model];
@@ -609,9 +723,9 @@ FitResult fit_video(const Video& input_video,
     const double th = p[P::kMotion + t];
     result.part_motion.push_back(prismatic ? 100.0 * th : th * 180.0 / kPi);
   }
-  result.interaction_frames = window;
+  result.interaction_frames = window.frames;
   result.window_source = kWindowNames[size_t(options.window)];
-  result.gt_window = gt_window;
+  result.gt_window = window.truth;
   for (uint32_t t = 0; t < T; ++t) {
     result.human_translation_cm.push_back(human.translation_cm[t]);
   }
@@ -620,29 +734,7 @@ FitResult fit_video(const Video& input_video,
   result.combination_count = uint32_t(C);
   result.seconds = elapsed();
   result.peak_rss_mb = peak_rss_mb();
-
-  nlohmann::json settings;
-  nlohmann::json weights = nlohmann::json::object();
-  for (const WeightField& field : kWeightFields) {
-    weights[std::string(field.name)] = options.weights.*(field.member);
-  }
-  settings["weights"] = weights;
-  settings["sigma"] = options.sigma;
-  settings["sigma_final"] = problem.sigma_final;
-  settings["sigma_anneal_iterations"] = {problem.anneal_begin, problem.anneal_end};
-  settings["mask_size"] = problem.mask_size;
-  settings["iterations"] = options.iterations;
-  settings["lr"] = options.lr;
-  settings["init"] = kInitNames[size_t(options.init)];
-  settings["selection"] = kSelectionNames[size_t(options.selection)];
-  settings["motion"] = kMotionNames[options.motion_steps ? 1 : 0];
-  settings["ground"] = kGroundNames[size_t(options.ground)];
-  settings["window"] = kWindowNames[size_t(options.window)];
-  settings["window_how"] = window_how;
-  settings["depth"] = kDepthNames[size_t(options.depth)];
-  settings["focal_px"] = fx;
-  settings["hoifit_version"] = "0.1.0";
-  result.settings_json = settings.dump();
+  result.settings_json = settings_json(options, problem, window.how, fx);
   return result;
 }
 
