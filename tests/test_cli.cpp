@@ -82,9 +82,10 @@ TEST_F(Cli, SilhouetteWritesItsOutputs) {
   write_inputs();
   for (const std::string backend : {"cpu", "vulkan"}) {
     const fs::path out = dir_ / ("out " + backend);
-    CliRun r = hoifit("silhouette --mesh " + q(dir_ / "box.obj") + " " + camera() + " --target " +
-                       q(dir_ / "target.npy") + " --loss mse --backend " + backend + " --out " + q(out),
-                   dir_);
+    CliRun r =
+        hoifit("silhouette --mesh " + q(dir_ / "box.obj") + " " + camera() + " --target " +
+                   q(dir_ / "target.npy") + " --loss mse --backend " + backend + " --out " + q(out),
+               dir_);
     ASSERT_EQ(r.status, 0) << r.err;
     const hoifit::NpyArray S = hoifit::read_npy(out / "silhouette.npy");
     ASSERT_EQ(S.shape, (std::vector<size_t>{48, 64}));
@@ -176,7 +177,8 @@ TEST_F(Cli, DevicesMarksTheChosenOne) {
 }
 
 TEST_F(Cli, BenchRasterWritesJson) {
-  CliRun r = hoifit("bench raster --batches 1,2 --min-seconds 0 --json " + q(dir_ / "b.json"), dir_);
+  CliRun r =
+      hoifit("bench raster --batches 1,2 --min-seconds 0 --json " + q(dir_ / "b.json"), dir_);
   ASSERT_EQ(r.status, 0) << r.err;
   const auto j = nlohmann::json::parse(slurp(dir_ / "b.json"));
   EXPECT_TRUE(j["device"].is_string());

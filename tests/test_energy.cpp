@@ -311,8 +311,10 @@ TEST(HumanFit, SolutionMinimisesTheReferencesTerm) {
   for (int v = 0; v < 300; ++v) {
     const std::array<float, 3> m{float(0.3 * u(rng)), float(0.9 * u(rng)), float(0.15 * u(rng))};
     human.mesh_vertices.push_back(m);
-    const double X = scale * m[0] + truth[0], Y = scale * m[1] + truth[1], Z = scale * m[2] + truth[2];
-    human.vertices_2d.push_back({float(fx * X / Z + cx + noise(rng)), float(fy * Y / Z + cy + noise(rng))});
+    const double X = scale * m[0] + truth[0], Y = scale * m[1] + truth[1],
+                 Z = scale * m[2] + truth[2];
+    human.vertices_2d.push_back(
+        {float(fx * X / Z + cx + noise(rng)), float(fy * Y / Z + cy + noise(rng))});
   }
   Video video;
   video.width = 1280, video.height = 720;

@@ -69,7 +69,8 @@ class Child {
       const std::string entry(*e);
       bool replaced = false;
       for (const std::string& set : how_.env) {
-        replaced = replaced || entry.substr(0, entry.find('=') + 1) == set.substr(0, set.find('=') + 1);
+        replaced =
+            replaced || entry.substr(0, entry.find('=') + 1) == set.substr(0, set.find('=') + 1);
       }
       if (!replaced) env.push_back(entry);
     }
@@ -155,7 +156,8 @@ struct TinyData {
   fs::path root, videos, cad, video;
   std::string model;
 
-  explicit TinyData(const fs::path& where, const std::string& category = "microwave") : root(where) {
+  explicit TinyData(const fs::path& where, const std::string& category = "microwave")
+      : root(where) {
     SynthOptions options;
     options.preset = SynthPreset::Clean;
     options.categories = {category};
@@ -219,8 +221,9 @@ TEST(HardeningSigint, FitStopsWithStatus130AndWritesNothing) {
   TempDir dir;
   const TinyData data(dir.path() / "data");
   const fs::path out = dir.path() / "out";
-  expect_sigint_stops(concat({"fit", data.video.string(), "--out", out.string()}, data.quick("300")),
-                      out, dir.path());
+  expect_sigint_stops(
+      concat({"fit", data.video.string(), "--out", out.string()}, data.quick("300")), out,
+      dir.path());
 }
 
 TEST(HardeningSigint, BatchStopsWithStatus130AndWritesNothing) {
@@ -235,7 +238,8 @@ TEST(HardeningSigint, BatchStopsWithStatus130AndWritesNothing) {
 // A refused run: exit status 2, one line on stderr holding every part, nothing in `out`.
 void expect_refused(const Outcome& r, const Strings& parts, const fs::path& out) {
   EXPECT_EQ(r.exit_code, 2) << r.err;
-  EXPECT_TRUE(test::message_has(r.err.substr(0, r.err.size() - (r.err.ends_with('\n') ? 1 : 0)), parts));
+  EXPECT_TRUE(
+      test::message_has(r.err.substr(0, r.err.size() - (r.err.ends_with('\n') ? 1 : 0)), parts));
   EXPECT_EQ(entries_under(out), Strings{}) << "in " << out;
 }
 
@@ -265,7 +269,8 @@ TEST(HardeningCad, DegenerateModelsAreRefusedAtLoadNamingTheFile) {
     const fs::path out = dir.path() / "out";
     Strings args = data.quick();
     args[1] = cad.string();
-    const Outcome r = run(concat({"fit", data.video.string(), "--out", out.string()}, args), dir.path());
+    const Outcome r =
+        run(concat({"fit", data.video.string(), "--out", out.string()}, args), dir.path());
     expect_refused(r, {mesh.string() + ": ", c.problem}, out);
   }
 }
@@ -277,7 +282,8 @@ TEST(HardeningOptions, OutOfRangeOptionsAndInputsAreRefusedWithStatus2) {
   const fs::path mesh = dir.path() / "tri.obj";
   test::write_text(mesh, "v 0 0 100\nv 10 0 100\nv 0 10 100\nf 1 2 3\n");
   const Strings fit = concat({"fit", data.video.string(), "--out", out.string()}, data.quick());
-  const Strings batch = concat({"batch", data.videos.string(), "--out", out.string()}, data.quick());
+  const Strings batch =
+      concat({"batch", data.videos.string(), "--out", out.string()}, data.quick());
   const Strings silhouette = {"silhouette", "--mesh", mesh.string(), "--fx", "60", "--fy", "60",
                               "--cx", "32", "--cy", "24", "--width", "64", "--height", "48",
                               "--out", out.string()};
@@ -293,8 +299,11 @@ TEST(HardeningOptions, OutOfRangeOptionsAndInputsAreRefusedWithStatus2) {
       {batch, {"--shard", "3/2"}, {"--shard must be I/N with 0 <= I < N, not '3/2'"}},
       {batch, {"--shard", "-1/2"}, {"--shard must be I/N", "'-1/2'"}},
       {silhouette, {"--sigma", "0"}, {"option --sigma: 0 out of range"}},
-      {silhouette, {"--width", "100000", "--height", "100000"}, {"option --width: 100000 out of range"}},
-      {{"demo", "--out", out.string(), "--backend", "cpu"}, {"--iters", "0"},
+      {silhouette,
+       {"--width", "100000", "--height", "100000"},
+       {"option --width: 100000 out of range"}},
+      {{"demo", "--out", out.string(), "--backend", "cpu"},
+       {"--iters", "0"},
        {"option --iters: 0 out of range"}},
   };
   for (const auto& [command, bad, parts] : cases) {
@@ -310,10 +319,11 @@ TEST(HardeningOptions, OutOfRangeOptionsAndInputsAreRefusedWithStatus2) {
   header += '\n';
   const fs::path mask = big / "gt_mask" / "0000_object_mask.npy";
   std::ofstream(mask, std::ios::binary | std::ios::trunc)
-      << std::string("\x93NUMPY\x01\x00", 8) << char(header.size() & 0xff) << char(header.size() >> 8)
-      << header;
-  expect_refused(run(concat({"fit", big.string(), "--out", out.string()}, data.quick()), dir.path()),
-                 {mask.string() + ": ", "expected 10000000000 bytes"}, out);
+      << std::string("\x93NUMPY\x01\x00", 8) << char(header.size() & 0xff)
+      << char(header.size() >> 8) << header;
+  expect_refused(
+      run(concat({"fit", big.string(), "--out", out.string()}, data.quick()), dir.path()),
+      {mask.string() + ": ", "expected 10000000000 bytes"}, out);
 }
 
 // What a file tree holds: every entry with its size and modification time (folders: 0).
@@ -347,16 +357,19 @@ TEST(HardeningOutput, FitAndBatchWriteNothingOutsideOut) {
           dir.path() / "logs", how);
   ASSERT_EQ(r.exit_code, 0) << r.err;
   // A relative --out is under the working directory, and only there.
-  r = run(concat({"fit", data.video.string(), "--out", "rel"}, data.quick()), dir.path() / "logs", how);
+  r = run(concat({"fit", data.video.string(), "--out", "rel"}, data.quick()), dir.path() / "logs",
+          how);
   ASSERT_EQ(r.exit_code, 0) << r.err;
   const Strings one_result = {video, video + "/result.json"};
   EXPECT_EQ(entries_under(fit_out), one_result);
   EXPECT_EQ(entries_under(batch_out), one_result);
-  EXPECT_EQ(entries_under(how.cwd), (Strings{"rel", "rel/" + video, "rel/" + video + "/result.json"}));
+  EXPECT_EQ(entries_under(how.cwd),
+            (Strings{"rel", "rel/" + video, "rel/" + video + "/result.json"}));
   EXPECT_EQ(entries_under(dir.path() / "home"), Strings{});
   EXPECT_EQ(entries_under(dir.path() / "tmp"), Strings{});
-  EXPECT_EQ(entries_under(dir.path() / "out"), (Strings{"batch", "batch/" + video, "batch/" + video + "/result.json",
-                                                        "fit", "fit/" + video, "fit/" + video + "/result.json"}));
+  EXPECT_EQ(entries_under(dir.path() / "out"),
+            (Strings{"batch", "batch/" + video, "batch/" + video + "/result.json", "fit",
+                     "fit/" + video, "fit/" + video + "/result.json"}));
   EXPECT_TRUE(snapshot(data.root) == before) << "the inputs under " << data.root << " changed";
 }
 
@@ -372,12 +385,14 @@ TEST(HardeningPaths, SpacesAndNonAsciiNamesWork) {
   Strings quick = data.quick();
   quick[1] = cad.string();
   const fs::path out = dir.path() / "out ü é";
-  Outcome r = run(concat({"fit", video.string(), "--out", (out / "fit").string()}, quick), dir.path());
+  Outcome r =
+      run(concat({"fit", video.string(), "--out", (out / "fit").string()}, quick), dir.path());
   ASSERT_EQ(r.exit_code, 0) << r.err;
   const FitResult fitted = read_result(out / "fit" / "vidéo 1 ü" / "result.json");
   EXPECT_EQ(fitted.video, "vidéo 1 ü");
   EXPECT_EQ(fitted.category, "microwave");
-  r = run(concat({"batch", data.videos.string(), "--out", (out / "batch").string()}, quick), dir.path());
+  r = run(concat({"batch", data.videos.string(), "--out", (out / "batch").string()}, quick),
+          dir.path());
   ASSERT_EQ(r.exit_code, 0) << r.err;
   EXPECT_EQ(read_result(out / "batch" / "vidéo 1 ü" / "result.json").video, "vidéo 1 ü");
   // A folder name that is not UTF-8 (Latin-1 "ü") cannot be recorded in result.json (JSON

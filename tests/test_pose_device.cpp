@@ -331,12 +331,16 @@ void expect_bit_identical(const PosedResult& a, const PosedResult& b) {
         << "item " << i;
   for (std::size_t k = 0; k < a.parts.size(); ++k) {
     for (int j = 0; j < 12; ++j) {
-      EXPECT_EQ(std::bit_cast<uint64_t>(a.parts[k].grad[j]), std::bit_cast<uint64_t>(b.parts[k].grad[j]));
-      EXPECT_EQ(std::bit_cast<uint64_t>(a.parts[k].du[j]), std::bit_cast<uint64_t>(b.parts[k].du[j]));
-      EXPECT_EQ(std::bit_cast<uint64_t>(a.parts[k].dv[j]), std::bit_cast<uint64_t>(b.parts[k].dv[j]));
+      EXPECT_EQ(std::bit_cast<uint64_t>(a.parts[k].grad[j]),
+                std::bit_cast<uint64_t>(b.parts[k].grad[j]));
+      EXPECT_EQ(std::bit_cast<uint64_t>(a.parts[k].du[j]),
+                std::bit_cast<uint64_t>(b.parts[k].du[j]));
+      EXPECT_EQ(std::bit_cast<uint64_t>(a.parts[k].dv[j]),
+                std::bit_cast<uint64_t>(b.parts[k].dv[j]));
     }
     for (int j = 0; j < 2; ++j)
-      EXPECT_EQ(std::bit_cast<uint64_t>(a.parts[k].uv[j]), std::bit_cast<uint64_t>(b.parts[k].uv[j]));
+      EXPECT_EQ(std::bit_cast<uint64_t>(a.parts[k].uv[j]),
+                std::bit_cast<uint64_t>(b.parts[k].uv[j]));
   }
 }
 

@@ -127,7 +127,8 @@ SmallCase small_case(uint32_t W, uint32_t H, uint32_t n_items, uint64_t seed) {
     c.items.push_back(it);
     for (const auto& p : box.vertices) {
       // Rotate about y by a, then about x by b.
-      double x = p[0] * std::cos(a) + p[2] * std::sin(a), z = -p[0] * std::sin(a) + p[2] * std::cos(a);
+      double x = p[0] * std::cos(a) + p[2] * std::sin(a),
+             z = -p[0] * std::sin(a) + p[2] * std::cos(a);
       double y = p[1] * std::cos(b) - z * std::sin(b);
       z = p[1] * std::sin(b) + z * std::cos(b);
       c.vertices.insert(c.vertices.end(), {x + u(rng), y + u(rng), z + 2.0 * kZ});
@@ -234,7 +235,8 @@ TEST(RasterParity, VulkanMatchesCpuOnTestbed) {
     expect_parity(a, b);
     // Per item too: each item's gradient on its own.
     for (size_t i = 0; i < tb.items.size(); ++i) {
-      const size_t at = size_t(tb.items[i].vertex_offset) * 3, n = tb.scene->models[0].vertex_count * 3;
+      const size_t at = size_t(tb.items[i].vertex_offset) * 3,
+                   n = tb.scene->models[0].vertex_count * 3;
       std::vector<float> ga(a.grad.begin() + at, a.grad.begin() + at + n);
       std::vector<float> gb(b.grad.begin() + at, b.grad.begin() + at + n);
       EXPECT_LE(relative_l2(ga, gb), 1e-3) << "item " << i;

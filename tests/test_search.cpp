@@ -238,8 +238,8 @@ TEST(SearchFit, CleanVideoWithTheTrueModelIsRecovered) {
       const bool b = std::count(r.gt_window->begin(), r.gt_window->end(), t) > 0;
       differ += a != b;
     }
-    EXPECT_LE(differ, std::string(category) == "storage_prismatic" ? 2u : 1u) << "inferred " << list(r.interaction_frames) << ", truth "
-                          << list(*r.gt_window);
+    EXPECT_LE(differ, std::string(category) == "storage_prismatic" ? 2u : 1u)
+        << "inferred " << list(r.interaction_frames) << ", truth " << list(*r.gt_window);
   }
 }
 
@@ -268,7 +268,8 @@ TEST(SearchFit, SearchOverAllModelsPicksTheTrueOne) {
     ASSERT_EQ(best.size(), s.models.size());
     std::string line;
     for (const auto& [id, e] : best)
-      line += " " + id + ": mask " + std::to_string(e) + " selection " + std::to_string(best_selection.at(id));
+      line += " " + id + ": mask " + std::to_string(e) + " selection " +
+              std::to_string(best_selection.at(id));
     std::printf("[ info ] %s: truth %s, chosen %s;%s\n", category, s.truth->id.c_str(),
                 r.cad_id.c_str(), line.c_str());
     EXPECT_EQ(r.cad_id, s.truth->id);
@@ -291,7 +292,8 @@ TEST(SearchSelection, RankingModes) {
   o.hand = s.scene.hand;
   auto cpu = make_cpu_rasterizer(2);
   std::map<SelectionMode, FitResult> results;
-  for (SelectionMode mode : {SelectionMode::ModelByMask, SelectionMode::NoSize, SelectionMode::Reference}) {
+  for (SelectionMode mode :
+       {SelectionMode::ModelByMask, SelectionMode::NoSize, SelectionMode::Reference}) {
     o.selection = mode;
     results.emplace(mode, fit_video(s.video, s.models, *cpu, o));
   }
@@ -337,8 +339,9 @@ TEST(SearchSelection, RankingModes) {
         }
         EXPECT_FALSE(done.count(id)) << id;
       }
-      auto best = std::min_element(lowest_mask.begin(), lowest_mask.end(),
-                                   [](const auto& x, const auto& y) { return x.second < y.second; });
+      auto best =
+          std::min_element(lowest_mask.begin(), lowest_mask.end(),
+                           [](const auto& x, const auto& y) { return x.second < y.second; });
       EXPECT_EQ(r.cad_id, best->first);
     }
     // The same fits: each combination's terms are the same in every mode.
@@ -573,9 +576,12 @@ TEST(SearchCli, FitAndBatchWriteResultsThatReadBack) {
   const auto root = s.dir.path();
   const auto video = s.video.dir;
   const std::string common = " --cad '" + (root / "cad").string() +
-                             "' --backend cpu --iters 3 --mask-size 32 --quiet --model " + s.truth->id;
+                             "' --backend cpu --iters 3 --mask-size 32 --quiet --model " +
+                             s.truth->id;
   const auto out = root / "out dir";
-  ASSERT_EQ(run("fit '" + video.string() + "'" + common + " --out '" + out.string() + "'", root / "log"), 0);
+  ASSERT_EQ(
+      run("fit '" + video.string() + "'" + common + " --out '" + out.string() + "'", root / "log"),
+      0);
   const FitResult r = read_result(out / s.video.name / "result.json");
   EXPECT_EQ(r.video, s.video.name);
   EXPECT_EQ(r.category, "oven");
@@ -585,20 +591,30 @@ TEST(SearchCli, FitAndBatchWriteResultsThatReadBack) {
   EXPECT_EQ(r.combinations.size(), r.combination_count);
   // batch: shard 1/2 of one video is empty, shard 0/2 fits it; --resume skips it.
   const auto out2 = root / "batch";
-  EXPECT_EQ(run("batch '" + (root / "videos").string() + "'" + common + " --shard 1/2 --out '" + out2.string() + "'", root / "log"), 0);
+  EXPECT_EQ(run("batch '" + (root / "videos").string() + "'" + common + " --shard 1/2 --out '" +
+                    out2.string() + "'",
+                root / "log"),
+            0);
   EXPECT_FALSE(std::filesystem::exists(out2 / s.video.name));
-  EXPECT_EQ(run("batch '" + (root / "videos").string() + "'" + common + " --shard 0/2 --out '" + out2.string() + "'", root / "log"), 0);
+  EXPECT_EQ(run("batch '" + (root / "videos").string() + "'" + common + " --shard 0/2 --out '" +
+                    out2.string() + "'",
+                root / "log"),
+            0);
   ASSERT_TRUE(std::filesystem::exists(out2 / s.video.name / "result.json"));
   const auto written = std::filesystem::last_write_time(out2 / s.video.name / "result.json");
-  EXPECT_EQ(run("batch '" + (root / "videos").string() + "'" + common + " --resume --out '" + out2.string() + "'", root / "log"), 0);
+  EXPECT_EQ(run("batch '" + (root / "videos").string() + "'" + common + " --resume --out '" +
+                    out2.string() + "'",
+                root / "log"),
+            0);
   EXPECT_EQ(std::filesystem::last_write_time(out2 / s.video.name / "result.json"), written);
   // Bad options: exit 2, nothing written.
   const auto out3 = root / "bad";
-  for (const std::string bad : {" --iters 0", " --shard 3/2", " --window sideways", " --weights mask=-1",
-                                " --mask-size 100", " --hand both"}) {
+  for (const std::string bad : {" --iters 0", " --shard 3/2", " --window sideways",
+                                " --weights mask=-1", " --mask-size 100", " --hand both"}) {
     SCOPED_TRACE(bad);
-    const std::string target = bad.find("shard") != std::string::npos ? "batch '" + (root / "videos").string() + "'"
-                                                                        : "fit '" + video.string() + "'";
+    const std::string target = bad.find("shard") != std::string::npos
+                                   ? "batch '" + (root / "videos").string() + "'"
+                                   : "fit '" + video.string() + "'";
     EXPECT_EQ(run(target + common + bad + " --out '" + out3.string() + "'", root / "log"), 2);
     EXPECT_FALSE(std::filesystem::exists(out3 / s.video.name / "result.json"));
   }
@@ -612,7 +628,8 @@ TEST(SearchCli, DeviceLostDuringFitFallsBackToTheCpuWithBackendAuto) {
   }
   SynthVideo s("microwave", SynthPreset::Clean, 4, 9);
   const auto root = s.dir.path();
-  const std::string common = "fit '" + s.video.dir.string() + "' --cad '" + (root / "cad").string() +
+  const std::string common = "fit '" + s.video.dir.string() + "' --cad '" +
+                             (root / "cad").string() +
                              "' --iters 4 --mask-size 32 --quiet --model " + s.truth->id;
   // --backend vulkan: the injected loss of the device at the 3rd render is an error (exit 5).
   EXPECT_EQ(run(common + " --backend vulkan --out '" + (root / "a").string() + "'", root / "log",
@@ -638,7 +655,8 @@ TEST(SearchCli, DeviceLostDuringFitFallsBackToTheCpuWithBackendAuto) {
   }
   // --backend auto without a device asked for passes over a CPU implementation of Vulkan.
   bool cpu_device = false;
-  for (const vk::DeviceInfo& d : vk::list_devices(-1)) cpu_device = cpu_device || (d.chosen && d.type == "cpu");
+  for (const vk::DeviceInfo& d : vk::list_devices(-1))
+    cpu_device = cpu_device || (d.chosen && d.type == "cpu");
   const auto out = root / "auto";
   EXPECT_EQ(run(common + " --backend auto --out '" + out.string() + "'", root / "log"), 0);
   const FitResult r = read_result(out / s.video.name / "result.json");
@@ -662,16 +680,16 @@ TEST(SearchCli, BatchKilledAndResumedEndsWithTheUninterruptedResults) {
   options.categories = {"microwave", "oven", "trashcan"};
   options.frames = 4;
   write_synth_dataset(dir.path(), options);
-  const std::string common = "batch '" + (dir.path() / "videos").string() + "' --cad '" +
-                             (dir.path() / "cad").string() +
-                             "' --backend cpu --iters 15 --mask-size 32 --quiet --hand left --part 0";
+  const std::string common =
+      "batch '" + (dir.path() / "videos").string() + "' --cad '" + (dir.path() / "cad").string() +
+      "' --backend cpu --iters 15 --mask-size 32 --quiet --hand left --part 0";
   ASSERT_EQ(run(common + " --out '" + (dir.path() / "a").string() + "'", dir.path() / "log"), 0);
   // Start the same batch, SIGKILL it once its first video is written, resume.
   const auto b = dir.path() / "b";
   const auto pid_file = dir.path() / "pid";
-  const std::string start = "'" + std::string(HOIFIT_BINARY) + "' " + common + " --out '" + b.string() +
-                            "' >'" + (dir.path() / "log_b").string() + "' 2>&1 & echo $! >'" +
-                            pid_file.string() + "'";
+  const std::string start = "'" + std::string(HOIFIT_BINARY) + "' " + common + " --out '" +
+                            b.string() + "' >'" + (dir.path() / "log_b").string() +
+                            "' 2>&1 & echo $! >'" + pid_file.string() + "'";
   ASSERT_EQ(std::system(start.c_str()), 0);
   int pid = 0;
   for (int i = 0; i < 100 && pid == 0; ++i) {

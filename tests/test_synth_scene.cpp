@@ -124,7 +124,8 @@ TEST_F(SynthSceneFiles, RoundTripsThroughTheReaders) {
       EXPECT_EQ(video.body.vertex_count, Mannequin().vertex_count());
       EXPECT_EQ(video.category, dir.parent_path().filename().string());
       // The CAD model it names exists.
-      EXPECT_NO_THROW(read_cad_model(*root / "cad", video.category, video.annotation->cad_model_id));
+      EXPECT_NO_THROW(
+          read_cad_model(*root / "cad", video.category, video.annotation->cad_model_id));
     }
   }
 }

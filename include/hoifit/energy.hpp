@@ -163,8 +163,9 @@ class BatchEnergy {
  public:
   // models: the problem's CAD models (Combination::model indexes them). The rasterizer's
   // scene is set here (all models, all masks).
-  BatchEnergy(const FitProblem& problem, std::vector<std::shared_ptr<const ArticulatedModel>> models,
-              Rasterizer& rasterizer, unsigned threads = 0);
+  BatchEnergy(const FitProblem& problem,
+              std::vector<std::shared_ptr<const ArticulatedModel>> models, Rasterizer& rasterizer,
+              unsigned threads = 0);
   ~BatchEnergy();
 
   struct Evaluation {

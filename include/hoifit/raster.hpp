@@ -166,8 +166,8 @@ void validate_raster_scene(const RasterScene& scene);
 // The same for render_posed: also that each item's model has rest vertices and parts, its
 // maps lie within `maps`, and the sum camera is finite.
 void validate_posed_call(const RasterScene& scene, const std::vector<PosedItem>& items,
-                         const std::vector<AffineMap>& maps, const std::array<double, 4>& sum_camera,
-                         const RasterOptions& options);
+                         const std::vector<AffineMap>& maps,
+                         const std::array<double, 4>& sum_camera, const RasterOptions& options);
 
 // The derived constants, as both backends use them.
 struct RasterConstants {

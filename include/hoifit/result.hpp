@@ -37,10 +37,10 @@
 //                (the blur annealed to, NDC^2; == sigma when not annealed),
 //                "sigma_anneal_iterations": [begin, end], "mask_size": 256 (as fitted),
 //                "iterations": 200, "lr": 0.05, "init": "auto" | "reference" | "gt",
-//                "selection": "model-by-mask" | "no-size" | "reference", "motion": "steps" | "reference",
-//                "ground": "heels" | "reference",
-//                "window": "auto" | "gt", "window_how": "..", "depth": "contact" |
-//                "reference", "focal_px": .., "hoifit_version": "0.1.0"}
+//                "selection": "model-by-mask" | "no-size" | "reference", "motion": "steps" |
+//                "reference", "ground": "heels" | "reference", "window": "auto" | "gt",
+//                "window_how": "..", "depth": "contact" | "reference", "focal_px": ..,
+//                "hoifit_version": "0.1.0"}
 #pragma once
 #include <array>
 #include <cstdint>

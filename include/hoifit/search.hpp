@@ -138,7 +138,8 @@ inline constexpr const char* kInterrupted = "interrupted";
 // options.model_id is empty). Fills every FitResult field except backend, device and
 // settings' backend keys. Throws Error (BadInput) for unusable input (no model, a model
 // without movable parts, no focal length).
-FitResult fit_video(const Video& video, const std::vector<std::shared_ptr<const ArticulatedModel>>& models,
+FitResult fit_video(const Video& video,
+                    const std::vector<std::shared_ptr<const ArticulatedModel>>& models,
                     Rasterizer& rasterizer, const SearchOptions& options);
 
 // The masks reduced to `size` (a divisor of the mask size) by majority over blocks (a block

@@ -43,7 +43,8 @@ Run `hoifit bench raster --help` or `hoifit bench search --help` for the options
 
 const std::vector<std::string> kBenchBackends = {"both", "cpu", "vulkan"};
 
-const char* kRasterHelp = R"(usage: hoifit bench raster [--backend cpu|vulkan|both] [--batches 1,8,64,512]
+const char* kRasterHelp =
+    R"(usage: hoifit bench raster [--backend cpu|vulkan|both] [--batches 1,8,64,512]
                           [--min-seconds 1] [--device N] [--json FILE]
 Forward + backward (energies and vertex gradients) of a closed 2520-triangle mesh covering
 about 35% of a 256x256 mask, B items per call. Prints frame evaluations per second and
@@ -86,8 +87,8 @@ int bench_raster(const Args& args) {
   if (backend != "vulkan") backends.emplace_back("cpu", make_cpu_rasterizer());
   if (backend != "cpu") backends.emplace_back("vulkan", make_vulkan_rasterizer(device));
 
-  std::string device_desc = cpu_name() + " (" + std::to_string(std::thread::hardware_concurrency()) +
-                            " threads)";
+  std::string device_desc =
+      cpu_name() + " (" + std::to_string(std::thread::hardware_concurrency()) + " threads)";
   for (auto& [name, r] : backends)
     if (name == "vulkan") device_desc += "; " + r->name();
   std::printf("device: %s\n", device_desc.c_str());
@@ -111,22 +112,25 @@ int bench_raster(const Args& args) {
       std::printf("%-8s %6ld %10u %14.1f %12.3f %12.0f\n", name.c_str(), B, m.calls, evals,
                   pps * 1e-9, double(pairs) / double(B));
       std::fflush(stdout);
-      results.push_back({{"backend", name},
-                         {"batch", B},
-                         {"calls", m.calls},
-                         {"seconds", m.seconds},
-                         {"frame_evals_per_s", evals},
-                         {"pairs_per_s", pps},
-                         {"pairs_per_frame", double(pairs) / double(B)},
-                         {"pairs_within_radius_per_frame", double(counted.pairs_within) / double(B)}});
+      results.push_back(
+          {{"backend", name},
+           {"batch", B},
+           {"calls", m.calls},
+           {"seconds", m.seconds},
+           {"frame_evals_per_s", evals},
+           {"pairs_per_s", pps},
+           {"pairs_per_frame", double(pairs) / double(B)},
+           {"pairs_within_radius_per_frame", double(counted.pairs_within) / double(B)}});
     }
   }
   if (args.has("json"))
-    write_json_atomic(args.str("json", ""), nlohmann::json{{"device", device_desc}, {"results", results}});
+    write_json_atomic(args.str("json", ""),
+                      nlohmann::json{{"device", device_desc}, {"results", results}});
   return 0;
 }
 
-const char* kSearchHelp = R"(usage: hoifit bench search [--backend cpu|vulkan|both] [--combos 1,8,32,128]
+const char* kSearchHelp =
+    R"(usage: hoifit bench search [--backend cpu|vulkan|both] [--combos 1,8,32,128]
                           [--frames 25] [--mask-size 256] [--iters 200] [--category C]
                           [--threads N] [--device N] [--json FILE]
 The whole search (`hoifit fit` without the file output: human fit, window, initialisation,
@@ -208,7 +212,8 @@ int bench_search(const Args& args) {
   const unsigned threads = unsigned(args.integer("threads", 0, 0, 1024));
   const int device = int(args.integer("device", -1, -1, 1 << 20));
   const std::string category = args.str("category", "storage_prismatic");
-  if (!is_known_category(category)) throw bad_input("--category: unknown category '" + category + "'");
+  if (!is_known_category(category))
+    throw bad_input("--category: unknown category '" + category + "'");
 
   std::vector<std::pair<std::string, std::unique_ptr<Rasterizer>>> backends;
   if (backend != "vulkan") backends.emplace_back("cpu", make_cpu_rasterizer(threads));

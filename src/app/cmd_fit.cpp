@@ -86,7 +86,8 @@ on; the exit status is then non-zero.
   and every option of `hoifit fit` except --category.
 )";
 
-const char* kDemoHelp = R"(usage: hoifit demo [--out DIR] [--backend B] [--categories LIST] [options]
+const char* kDemoHelp =
+    R"(usage: hoifit demo [--out DIR] [--backend B] [--categories LIST] [options]
 The main job on an embedded default: writes a small synthetic set (the d3d preset: noisy
 2D body vertices, palms off the handle, mask noise), runs the full search over every
 combination of each video's category, prints per video the chosen combination against the
@@ -131,9 +132,9 @@ struct Common {
 const std::vector<std::string> kBackends = {"auto", "vulkan", "cpu"};
 
 const std::set<std::string> kCommonOptions = {
-    "cad",     "out",    "model", "part",      "hand",      "backend",   "device",
-    "iters",   "lr",     "config", "weights",  "window",    "init",      "selection", "motion", "ground",
-    "focal",   "threads", "mask-size", "depth", "sigma",    "sigma-final", "anneal"};
+    "cad",   "out",     "model",     "part",   "hand",  "backend",     "device", "iters",
+    "lr",    "config",  "weights",   "window", "init",  "selection",   "motion", "ground",
+    "focal", "threads", "mask-size", "depth",  "sigma", "sigma-final", "anneal"};
 
 Common parse_common(const Args& args) {
   Common c;
@@ -216,7 +217,8 @@ std::function<void(const SearchProgress&)> make_progress(Verbosity verbosity,
     } else {
       const uint32_t every = std::max<uint32_t>(1, p.iterations / 10);
       if (p.iteration % every == 0 || p.iteration == p.iterations) {
-        std::fprintf(stderr, "%s: iteration %u/%u, %u/%u combinations, best energy %.6g, %s, ETA %s\n",
+        std::fprintf(stderr,
+                     "%s: iteration %u/%u, %u/%u combinations, best energy %.6g, %s, ETA %s\n",
                      label.c_str(), p.iteration, p.iterations, p.active, p.combinations,
                      p.best_energy, format_seconds(p.seconds).c_str(), format_seconds(eta).c_str());
       }
@@ -345,7 +347,8 @@ int cmd_fit(const std::vector<std::string>& argv) {
     return 0;
   }
   if (args.has("print-config")) {
-    const FitConfig config = args.has("config") ? read_config(args.str("config", "")) : default_config();
+    const FitConfig config =
+        args.has("config") ? read_config(args.str("config", "")) : default_config();
     std::printf("%s\n", config_json(config).c_str());
     return 0;
   }
@@ -387,7 +390,8 @@ int cmd_batch(const std::vector<std::string>& argv) {
     std::string name;
     while (std::getline(stream, name, ',')) {
       if (name.empty()) continue;
-      if (!is_known_category(name)) throw bad_input("--categories: unknown category '" + name + "'");
+      if (!is_known_category(name))
+        throw bad_input("--categories: unknown category '" + name + "'");
       categories.push_back(name);
     }
   }

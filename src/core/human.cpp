@@ -188,7 +188,8 @@ HumanTrack fit_human(const Video& video, double fx, double fy, GroundMode ground
     if (!video.humans[t]) continue;
     const HumanFrame& human = *video.humans[t];
     if (human.mesh_vertices.empty() || human.mesh_vertices.size() != human.vertices_2d.size()) {
-      throw bad_input(video.frames[t].mesh.string() + ": the body mesh and its 2D vertices differ in count");
+      throw bad_input(video.frames[t].mesh.string() +
+                      ": the body mesh and its 2D vertices differ in count");
     }
     const FrameFit fit{human, track.scale, fx, fy, cx, cy};
     const Vec3d x = fit.solve();

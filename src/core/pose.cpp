@@ -334,8 +334,8 @@ std::vector<AffineMap> part_affine_maps(const ArticulatedModel& model, const Obj
     } else if (motion.moves) {
       for (int r = 0; r < 3; ++r)
         for (int c = 0; c < 3; ++c)
-          m[r][c] = rotation[r][0] * motion.rotation[0][c] + rotation[r][1] * motion.rotation[1][c] +
-                    rotation[r][2] * motion.rotation[2][c];
+          m[r][c] = rotation[r][0] * motion.rotation[0][c] +
+                    rotation[r][1] * motion.rotation[1][c] + rotation[r][2] * motion.rotation[2][c];
       const Vec3d& os = motion.origin_scaled;
       b = add(b, mul(rotation, sub(os, mul(motion.rotation, os))));
     }
@@ -403,7 +403,8 @@ ObjectPose pose_grad_from_maps(const ArticulatedModel& model, const ObjectPose& 
     for (int c = 0; c < 3; ++c) {
       double through = 0.0;
       for (int r = 0; r < 3; ++r) {
-        const double rq = rotation[r][0] * Q[0][c] + rotation[r][1] * Q[1][c] + rotation[r][2] * Q[2][c];
+        const double rq =
+            rotation[r][0] * Q[0][c] + rotation[r][1] * Q[1][c] + rotation[r][2] * Q[2][c];
         through += rq * gA[r][c];
       }
       grad.s[c] += f[c] * through;

@@ -67,8 +67,8 @@ void validate_raster_scene(const RasterScene& scene) {
 }
 
 void validate_posed_call(const RasterScene& scene, const std::vector<PosedItem>& items,
-                         const std::vector<AffineMap>& maps, const std::array<double, 4>& sum_camera,
-                         const RasterOptions& options) {
+                         const std::vector<AffineMap>& maps,
+                         const std::array<double, 4>& sum_camera, const RasterOptions& options) {
   if (!(options.sigma > 0.0f) || !std::isfinite(options.sigma))
     throw bad_input("renderer: sigma must be positive and finite");
   for (double c : sum_camera)

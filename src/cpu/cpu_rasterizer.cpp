@@ -72,7 +72,8 @@ class CpuRasterizer final : public Rasterizer {
         for (int c = 0; c < 3; ++c) out[3 * v + c] = posed[c];
       });
     });
-    cpu::SoftOutput<float> r = core_.render(raster_items, vertices.data(), vertices.size(), options);
+    cpu::SoftOutput<float> r =
+        core_.render(raster_items, vertices.data(), vertices.size(), options);
 
     PosedResult out;
     out.energy = std::move(r.energy);
@@ -104,7 +105,8 @@ class CpuRasterizer final : public Rasterizer {
         out.energy[i] = std::numeric_limits<float>::quiet_NaN();
         for (uint32_t k = 0; k < model.part_count(); ++k) {
           PartSums& p = out.parts[it.map_offset + k];
-          for (AffineMap* m : {&p.grad, &p.du, &p.dv}) m->fill(std::numeric_limits<double>::quiet_NaN());
+          for (AffineMap* m : {&p.grad, &p.du, &p.dv})
+            m->fill(std::numeric_limits<double>::quiet_NaN());
           p.uv.fill(std::numeric_limits<double>::quiet_NaN());
         }
       }

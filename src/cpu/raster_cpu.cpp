@@ -584,8 +584,8 @@ SoftOutput<R> SoftRasterCpu<R>::render_brute_force(const std::vector<RasterItem>
   out.energy.assign(items.size(), R(0));
   size_t vertex_floats = 0;
   for (const auto& it : items)
-    vertex_floats =
-        std::max(vertex_floats, (size_t(it.vertex_offset) + scene.models[it.model].vertex_count) * 3);
+    vertex_floats = std::max(vertex_floats,
+                             (size_t(it.vertex_offset) + scene.models[it.model].vertex_count) * 3);
   out.grad.assign(vertex_floats, R(0));
   out.silhouette.assign(items.size() * pixels, 0.0f);
   for (size_t i = 0; i < items.size(); ++i) {
@@ -611,7 +611,8 @@ SoftOutput<R> SoftRasterCpu<R>::render_brute_force(const std::vector<RasterItem>
         for (size_t f = 0; f < valid.size(); ++f) {
           if (!valid[f]) continue;
           const auto& t = model.triangles[f];
-          const R d = signed_distance2(p, face_geom(V2(q[t[0]]), V2(q[t[1]]), V2(q[t[2]]))) * m.ndc_scale2;
+          const R d =
+              signed_distance2(p, face_geom(V2(q[t[0]]), V2(q[t[1]]), V2(q[t[2]]))) * m.ndc_scale2;
           if (d > m.blur2) continue;
           R D, Dc;
           soft_probability(d, inv_sigma, D, Dc);
@@ -678,8 +679,9 @@ HardResult SoftRasterCpu<R>::render_hard(const std::vector<RasterItem>& items, c
           for (int x = fc.rmin.x; x <= fc.rmax.x; ++x) {
             const V2 p(R(x) + R(0.5), R(y) + R(0.5));
             if (!covers(p, fc.geom.v0, fc.geom.v1, fc.geom.v2)) continue;
-            const R z = perspective_depth(p, fc.geom.v0, fc.geom.v1, fc.geom.v2, w.projected[t[0]].z,
-                                          w.projected[t[1]].z, w.projected[t[2]].z);
+            const R z =
+                perspective_depth(p, fc.geom.v0, fc.geom.v1, fc.geom.v2, w.projected[t[0]].z,
+                                  w.projected[t[1]].z, w.projected[t[2]].z);
             const size_t k = size_t(y - y0) * scene.width + x;
             if (z < best[k]) best[k] = z, best_face[k] = int32_t(f);
           }

@@ -180,7 +180,8 @@ void build_tree(Urdf& urdf, const std::string& name) {
     const std::string what = "joint " + name_text(joint.name);
     if (parent < 0)
       fail_at(name, joint.line, what + ": unknown parent link " + name_text(joint.parent));
-    if (child < 0) fail_at(name, joint.line, what + ": unknown child link " + name_text(joint.child));
+    if (child < 0)
+      fail_at(name, joint.line, what + ": unknown child link " + name_text(joint.child));
     if (parent == child)
       fail_at(name, joint.line, what + ": link " + name_text(joint.child) + " is its own parent");
     if (urdf.parent_joint[size_t(child)] >= 0)
@@ -216,7 +217,8 @@ void build_tree(Urdf& urdf, const std::string& name) {
     throw bad_input(name + ": " + std::to_string(roots.size()) +
                     " root links (one link must be the ancestor of all others): " +
                     name_text(urdf.links[size_t(roots[0])].name) + ", " +
-                    name_text(urdf.links[size_t(roots[1])].name) + (roots.size() > 2 ? ", ..." : ""));
+                    name_text(urdf.links[size_t(roots[1])].name) +
+                    (roots.size() > 2 ? ", ..." : ""));
   urdf.root = roots[0];
 }
 

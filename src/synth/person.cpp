@@ -176,7 +176,8 @@ struct Stance {
 Stance make_stance(const std::array<double, 3>& floor, double yaw,
                    const std::array<double, 3>& up = {0, -1, 0}) {
   const Vec u = normalized(to_vec(up));
-  const Vec forward = perpendicular_direction(Vec{std::sin(yaw), 0, std::cos(yaw)}, u, Vec{0, 0, 1});
+  const Vec forward =
+      perpendicular_direction(Vec{std::sin(yaw), 0, std::cos(yaw)}, u, Vec{0, 0, 1});
   return {to_vec(floor), cross(forward, u), u, forward};
 }
 

@@ -741,7 +741,8 @@ SynthScene make_synth_scene(const std::vector<ArticulatedModel>& models,
   const CategorySetting& setting = setting_of(category);
   if (models.empty()) throw bad_input("no models for category \"" + std::string(category) + "\"");
   const bool noisy = options.preset == SynthPreset::D3d;
-  Random rng(options.seed ^ hash_string(category) ^ (uint64_t(video_index + 1) * 0xD1B54A32D192ED03ull));
+  Random rng(options.seed ^ hash_string(category) ^
+             (uint64_t(video_index + 1) * 0xD1B54A32D192ED03ull));
 
   SynthScene scene;
   scene.category = std::string(category);

@@ -44,8 +44,8 @@ std::string frame_stem(std::size_t t) {
 // .jpg, so that OpenImageIO picks the format), then renamed over `path`.
 void write_jpeg_atomic(const fs::path& path, int width, int height,
                        const std::vector<uint8_t>& rgb) {
-  const fs::path tmp =
-      path.parent_path() / ("." + path.filename().string() + ".tmp." + std::to_string(getpid()) + ".jpg");
+  const fs::path tmp = path.parent_path() / ("." + path.filename().string() + ".tmp." +
+                                             std::to_string(getpid()) + ".jpg");
   auto out = OIIO::ImageOutput::create(tmp.string());
   if (!out) throw bad_input(path.string() + ": cannot create a JPEG writer");
   OIIO::ImageSpec spec(width, height, 3, OIIO::TypeDesc::UINT8);

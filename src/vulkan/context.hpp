@@ -161,7 +161,8 @@ class Recorder {
   void dispatch(const Pipeline& pipeline, const std::vector<BufferRange>& buffers,
                 const void* push, uint32_t push_bytes, uint32_t groups_x, uint32_t groups_y = 1,
                 uint32_t groups_z = 1);
-  void fill_zero(const Buffer& buffer, uint64_t offset = 0, uint64_t size = 0);  // vkCmdFillBuffer + barrier
+  // vkCmdFillBuffer + barrier
+  void fill_zero(const Buffer& buffer, uint64_t offset = 0, uint64_t size = 0);
   void copy(const Buffer& src, uint64_t src_offset, const Buffer& dst, uint64_t dst_offset,
             uint64_t size);  // + barrier
   // A timestamp after all previous commands; resolved by submit_and_wait (no-op when the

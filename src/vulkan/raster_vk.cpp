@@ -168,10 +168,12 @@ class VulkanRasterizer final : public Rasterizer {
     const std::string text(spec);
     const std::size_t at = text.find('@');
     const std::string kind = text.substr(0, at);
-    const uint64_t n = at == std::string::npos ? 1 : std::strtoull(text.c_str() + at + 1, nullptr, 10);
+    const uint64_t n =
+        at == std::string::npos ? 1 : std::strtoull(text.c_str() + at + 1, nullptr, 10);
     if (call != n) return;
     if (kind == "device_lost") {
-      throw Error(ErrorKind::DeviceLost, "vulkan: device lost (injected by HOIFIT_FAULT=" + text + ")");
+      throw Error(ErrorKind::DeviceLost,
+                  "vulkan: device lost (injected by HOIFIT_FAULT=" + text + ")");
     }
     if (kind == "oom") {
       throw Error(ErrorKind::OutOfMemory,
@@ -235,7 +237,8 @@ class VulkanRasterizer final : public Rasterizer {
     const size_t pixels = size_t(scene_->width) * scene_->height;
     if (options.silhouette) out.silhouette.assign(items.size() * pixels, 0.0f);
     const std::vector<uint8_t> finite = finite_posed_items(items, maps, *scene_, true);
-    const uint32_t batch = sub_batch_size(options.silhouette, false, options.max_items_per_submission);
+    const uint32_t batch =
+        sub_batch_size(options.silhouette, false, options.max_items_per_submission);
     for (size_t first = 0; first < items.size(); first += batch) {
       const uint32_t n = uint32_t(std::min<size_t>(batch, items.size() - first));
       run_posed(items, maps, sum_camera, options, first, n, out);
@@ -246,7 +249,8 @@ class VulkanRasterizer final : public Rasterizer {
       const uint32_t parts = scene_->models[items[i].model].part_count();
       for (uint32_t k = 0; k < parts; ++k) {
         PartSums& p = out.parts[items[i].map_offset + k];
-        for (AffineMap* m : {&p.grad, &p.du, &p.dv}) m->fill(std::numeric_limits<double>::quiet_NaN());
+        for (AffineMap* m : {&p.grad, &p.du, &p.dv})
+          m->fill(std::numeric_limits<double>::quiet_NaN());
         p.uv.fill(std::numeric_limits<double>::quiet_NaN());
       }
     }
@@ -311,7 +315,8 @@ class VulkanRasterizer final : public Rasterizer {
     const vk::DeviceInfo& info = ctx_->info();
     const PerItem p = per_item_bytes(silhouette, hard);
     uint64_t n = info.max_storage_buffer_range / p.largest;
-    if (info.max_memory_allocation_size) n = std::min(n, info.max_memory_allocation_size / p.largest);
+    if (info.max_memory_allocation_size)
+      n = std::min(n, info.max_memory_allocation_size / p.largest);
     n = std::min<uint64_t>(n, std::max<uint64_t>(1, kScratchBudget / p.total));
     n = std::min<uint64_t>(n, info.max_workgroup_count[2]);
     n = std::min<uint64_t>(n, info.max_workgroup_count[1]);
@@ -362,8 +367,8 @@ class VulkanRasterizer final : public Rasterizer {
       const uint32_t nv = scene_->models[it.model].vertex_count;
       const abi::ItemDesc d = item_desc(it, i * vertex_stride_);
       desc[i] = d;
-      std::memcpy(packed + size_t(d.vertex_offset) * 3, vertices.data() + size_t(it.vertex_offset) * 3,
-                  size_t(nv) * 12);
+      std::memcpy(packed + size_t(d.vertex_offset) * 3,
+                  vertices.data() + size_t(it.vertex_offset) * 3, size_t(nv) * 12);
     }
   }
 

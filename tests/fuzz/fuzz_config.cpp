@@ -54,7 +54,8 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   } catch (const hoifit::Error&) {
     std::abort();
   }
-  if (!same(again.weights, config.weights) || again.per_category.size() != config.per_category.size())
+  if (!same(again.weights, config.weights) ||
+      again.per_category.size() != config.per_category.size())
     std::abort();
   for (const auto& [category, weights] : config.per_category) {
     const auto it = again.per_category.find(category);

@@ -1,7 +1,8 @@
 // libFuzzer entry point for the .npy reader: any input must either parse into a consistent
 // NpyArray or throw a clean hoifit::Error (fuzz_check.hpp); any other exception, crash or
 // sanitizer report is a bug.
-// Built and run by ctest when clang's libFuzzer is available (CMakeLists.txt, HOIFIT_FUZZ); by hand:
+// Built and run by ctest when clang's libFuzzer is available (CMakeLists.txt, HOIFIT_FUZZ); by
+// hand:
 //   clang++ -std=c++20 -g -O1 -fsanitize=fuzzer,address,undefined -Iinclude \
 //     tests/fuzz/fuzz_npy.cpp src/io/npy.cpp src/io/fileio.cpp -o fuzz_npy
 #include <cstdint>
