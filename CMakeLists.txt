@@ -11,6 +11,18 @@ endif()
 option(HOIFIT_WERROR "Treat warnings as errors" OFF)
 option(HOIFIT_NATIVE "Compile the CPU backend for the build machine (-march=native)" ON)
 option(HOIFIT_TESTS "Build the test suite" ON)
+# A binary to copy to a machine without this one's libraries (a GPU server with a Vulkan
+# driver but no OpenImageIO; scripts/device-bench.sh): images through stb_image instead of
+# OpenImageIO, and the CPU backend for x86-64-v3 (AVX2) instead of this machine's CPU. It
+# needs glibc 2.35 and libstdc++ of GCC 12 (GLIBCXX_3.4.30) or later where it runs (Ubuntu
+# 22.04 has both; a static libstdc++ would need glibc 2.36), and libvulkan.so.1,
+# libtinyxml2.so.9 and libmeshoptimizer.so.2d (scripts/device-bench.sh carries them).
+option(HOIFIT_PORTABLE "Build a portable hoifit (no OpenImageIO, no -march=native)" OFF)
+if(HOIFIT_PORTABLE)
+  set(HOIFIT_NATIVE OFF CACHE BOOL "" FORCE)
+  set(HOIFIT_TESTS OFF CACHE BOOL "" FORCE)
+  add_compile_options(-march=x86-64-v3)
+endif()
 
 add_compile_options(-Wall -Wextra -Wpedantic -Wshadow -Wno-missing-field-initializers)
 # GCC 12 reports a false -Wrestrict inside libstdc++ for `"literal" + std::string&&`
@@ -36,9 +48,11 @@ find_package(Threads REQUIRED)
 find_package(nlohmann_json 3 REQUIRED)
 # OpenImageIO: Debian's CMake config lists /usr/include/opencv4 (absent unless OpenCV's
 # headers are installed), so the library is found directly.
-find_path(OIIO_INCLUDE_DIR OpenImageIO/imageio.h REQUIRED)
-find_library(OIIO_LIBRARY OpenImageIO REQUIRED)
-find_library(OIIO_UTIL_LIBRARY OpenImageIO_Util REQUIRED)
+if(NOT HOIFIT_PORTABLE)
+  find_path(OIIO_INCLUDE_DIR OpenImageIO/imageio.h REQUIRED)
+  find_library(OIIO_LIBRARY OpenImageIO REQUIRED)
+  find_library(OIIO_UTIL_LIBRARY OpenImageIO_Util REQUIRED)
+endif()
 find_package(tinyxml2 CONFIG REQUIRED)       # URDF parsing (import-partnet)
 find_package(meshoptimizer CONFIG REQUIRED)  # per-part simplification (import-partnet)
 find_program(GLSLANG_VALIDATOR glslangValidator REQUIRED)
@@ -103,13 +117,19 @@ ${REG_ENTRIES}  };
 # ---------------------------------------------------------------------------
 file(GLOB_RECURSE HOIFIT_LIB_SOURCES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/src/*.cpp)
 list(FILTER HOIFIT_LIB_SOURCES EXCLUDE REGEX ".*/src/app/main\\.cpp$")
+if(HOIFIT_PORTABLE)
+  list(FILTER HOIFIT_LIB_SOURCES EXCLUDE REGEX ".*/src/io/image_oiio\\.cpp$")
+endif()
 add_library(hoifit_lib STATIC ${HOIFIT_LIB_SOURCES} ${EMBED_SOURCES} ${REGISTRY})
 target_include_directories(hoifit_lib PUBLIC ${CMAKE_SOURCE_DIR}/include ${CMAKE_SOURCE_DIR}/src
                                               ${CMAKE_SOURCE_DIR})
 target_link_libraries(hoifit_lib PUBLIC Vulkan::Vulkan Threads::Threads nlohmann_json::nlohmann_json
-                                        ${OIIO_LIBRARY} ${OIIO_UTIL_LIBRARY} tinyxml2::tinyxml2
-                                        meshoptimizer::meshoptimizer)
-target_include_directories(hoifit_lib SYSTEM PUBLIC ${OIIO_INCLUDE_DIR})
+                                        tinyxml2::tinyxml2 meshoptimizer::meshoptimizer)
+if(NOT HOIFIT_PORTABLE)
+  target_link_libraries(hoifit_lib PUBLIC ${OIIO_LIBRARY} ${OIIO_UTIL_LIBRARY})
+  target_include_directories(hoifit_lib SYSTEM PUBLIC ${OIIO_INCLUDE_DIR})
+  target_compile_definitions(hoifit_lib PRIVATE HOIFIT_WITH_OIIO)
+endif()
 target_compile_definitions(hoifit_lib PUBLIC GLM_FORCE_XYZW_ONLY GLM_ENABLE_EXPERIMENTAL)
 # The CPU backend's inner loops: let gcc vectorise (no trapping math; exact exp kept).
 set_source_files_properties(${CMAKE_SOURCE_DIR}/src/cpu/raster_cpu.cpp PROPERTIES
@@ -175,8 +195,10 @@ if(HOIFIT_TESTS AND HOIFIT_FUZZ)
     set(FUZZ_npy_SOURCES io/npy.cpp io/fileio.cpp)
     set(FUZZ_obj_SOURCES io/obj.cpp io/fileio.cpp)
     set(FUZZ_motion_json_SOURCES io/cad.cpp core/model.cpp io/obj.cpp io/fileio.cpp)
-    set(FUZZ_3d_info_SOURCES io/video.cpp io/body.cpp io/npy.cpp io/obj.cpp io/fileio.cpp)
-    set(FUZZ_3d_info_LIBS ${OIIO_LIBRARY} ${OIIO_UTIL_LIBRARY})
+    # (images through stb_image: no OpenImageIO in the fuzzers)
+    set(FUZZ_3d_info_SOURCES io/video.cpp io/body.cpp io/npy.cpp io/obj.cpp io/fileio.cpp
+                             io/image.cpp io/image_stb.cpp)
+    set(FUZZ_3d_info_LIBS)
     set(FUZZ_jointstate_SOURCES ${FUZZ_3d_info_SOURCES})
     set(FUZZ_jointstate_LIBS ${FUZZ_3d_info_LIBS})
     set(FUZZ_urdf_SOURCES io/partnet_urdf.cpp io/fileio.cpp)

@@ -109,7 +109,7 @@ std::vector<double> parse_jointstate(std::string_view text, std::string_view nam
 std::vector<double> read_jointstate(const std::filesystem::path& path);
 
 // ---------------------------------------------------------------------------------------
-// Images and masks (OpenImageIO)
+// Images and masks (OpenImageIO, or stb_image in the portable build: src/io/image.hpp)
 // ---------------------------------------------------------------------------------------
 
 struct ImageSize {

@@ -1,7 +1,6 @@
 // The D3D-HOI video folder reader (see video.hpp for the layout and the matching rule).
 #include "hoifit/video.hpp"
 
-#include <OpenImageIO/imageio.h>
 
 #include <algorithm>
 #include <charconv>
@@ -17,6 +16,7 @@
 #include "hoifit/fileio.hpp"
 #include "hoifit/npy.hpp"
 #include "hoifit/obj.hpp"
+#include "io/image.hpp"
 
 namespace hoifit {
 
@@ -26,7 +26,7 @@ namespace {
 
 constexpr std::uint64_t kMax3dInfoBytes = std::uint64_t{1} << 20;
 constexpr std::uint64_t kMaxJointstateBytes = std::uint64_t{16} << 20;
-constexpr int kMaxImageSide = 32768;
+constexpr int kMaxImageSide = image::kMaxSide;
 constexpr std::size_t k3dInfoLines = 14;
 // How many frames or files a count-mismatch message names before "...".
 constexpr std::size_t kMaxListed = 5;
@@ -231,35 +231,6 @@ class InfoParser {
 // ---------------------------------------------------------------------------------------
 // Images
 // ---------------------------------------------------------------------------------------
-
-// OpenImageIO's message on one line.
-std::string oiio_message(std::string message) {
-  std::replace(message.begin(), message.end(), '\n', ' ');
-  const std::string_view trimmed = trim(message);
-  return trimmed.empty() ? "unknown error" : std::string(trimmed);
-}
-
-std::unique_ptr<OIIO::ImageInput> open_image(const fs::path& path) {
-  auto in = OIIO::ImageInput::open(path.string());
-  if (!in)
-    throw bad_input(path.string() + ": cannot open image (" + oiio_message(OIIO::geterror()) + ")");
-  const OIIO::ImageSpec& spec = in->spec();
-  if (spec.width < 1 || spec.height < 1 || spec.width > kMaxImageSide ||
-      spec.height > kMaxImageSide || spec.depth != 1 || spec.nchannels < 1) {
-    throw bad_input(path.string() + ": image size " + std::to_string(spec.width) + "x" +
-                    std::to_string(spec.height) + "x" + std::to_string(spec.depth) + " with " +
-                    std::to_string(spec.nchannels) + " channels is outside 1..32768 (2D)");
-  }
-  return in;
-}
-
-// Reads channels [0, channels) of the whole image as `type` into `data`.
-void read_pixels(OIIO::ImageInput& in, const fs::path& path, int channels, OIIO::TypeDesc type,
-                 void* data) {
-  if (!in.read_image(0, 0, 0, channels, type, data)) {
-    throw bad_input(path.string() + ": cannot read image (" + oiio_message(in.geterror()) + ")");
-  }
-}
 
 // ---------------------------------------------------------------------------------------
 // Matching files to frames
@@ -741,31 +712,21 @@ std::vector<double> read_jointstate(const fs::path& path) {
 }
 
 ImageSize read_image_size(const fs::path& path) {
-  const auto in = open_image(path);
-  const OIIO::ImageSpec& spec = in->spec();
-  ImageSize size{spec.width, spec.height, spec.nchannels};
-  in->close();
-  return size;
+  const image::Pixels p = image::read_header(path);
+  return ImageSize{p.width, p.height, p.channels};
 }
 
 RgbImage read_rgb_image(const fs::path& path) {
-  const auto in = open_image(path);
-  const OIIO::ImageSpec& spec = in->spec();
+  const image::Pixels p = image::read_u8(path);
   RgbImage image;
-  image.width = spec.width;
-  image.height = spec.height;
-  const std::size_t pixels = std::size_t(spec.width) * std::size_t(spec.height);
+  image.width = p.width;
+  image.height = p.height;
+  const std::size_t pixels = std::size_t(p.width) * std::size_t(p.height);
+  const std::size_t c = std::size_t(p.channels);
   image.rgb.resize(pixels * 3);
-  if (spec.nchannels >= 3) {
-    read_pixels(*in, path, 3, OIIO::TypeDesc::UINT8, image.rgb.data());
-  } else {
-    std::vector<std::uint8_t> grey(pixels);
-    read_pixels(*in, path, 1, OIIO::TypeDesc::UINT8, grey.data());
-    for (std::size_t i = 0; i < pixels; ++i) {
-      image.rgb[3 * i] = image.rgb[3 * i + 1] = image.rgb[3 * i + 2] = grey[i];
-    }
+  for (std::size_t i = 0; i < pixels; ++i) {
+    for (std::size_t k = 0; k < 3; ++k) image.rgb[3 * i + k] = p.u8[c * i + (c >= 3 ? k : 0)];
   }
-  in->close();
   return image;
 }
 
@@ -793,13 +754,10 @@ Mask read_mask(const fs::path& path) {
                    [](std::uint8_t b) { return b != 0 ? 1.0f : 0.0f; });
     return mask;
   }
-  const auto in = open_image(path);
-  const OIIO::ImageSpec& spec = in->spec();
-  mask.width = spec.width;
-  mask.height = spec.height;
-  mask.values.resize(std::size_t(spec.width) * std::size_t(spec.height));
-  read_pixels(*in, path, 1, OIIO::TypeDesc::FLOAT, mask.values.data());
-  in->close();
+  image::Pixels p = image::read_first_channel(path);
+  mask.width = p.width;
+  mask.height = p.height;
+  mask.values = std::move(p.f32);
   for (float& v : mask.values) v = v != 0 ? 1.0f : 0.0f;
   return mask;
 }

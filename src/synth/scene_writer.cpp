@@ -9,7 +9,6 @@
 #include <string>
 #include <system_error>
 
-#include <OpenImageIO/imageio.h>
 
 #include "hoifit/cad.hpp"
 #include "hoifit/error.hpp"
@@ -19,6 +18,7 @@
 #include "hoifit/raster.hpp"
 #include "hoifit/synth.hpp"
 #include "hoifit/synth_cad.hpp"
+#include "io/image.hpp"
 
 namespace fs = std::filesystem;
 
@@ -41,20 +41,17 @@ std::string frame_stem(std::size_t t) {
 }
 
 // Writes an 8-bit RGB JPEG atomically: to a temporary name in the same folder (ending in
-// .jpg, so that OpenImageIO picks the format), then renamed over `path`.
+// .jpg, so that the writer picks the format), then renamed over `path`.
 void write_jpeg_atomic(const fs::path& path, int width, int height,
                        const std::vector<uint8_t>& rgb) {
   const fs::path tmp = path.parent_path() / ("." + path.filename().string() + ".tmp." +
                                              std::to_string(getpid()) + ".jpg");
-  auto out = OIIO::ImageOutput::create(tmp.string());
-  if (!out) throw bad_input(path.string() + ": cannot create a JPEG writer");
-  OIIO::ImageSpec spec(width, height, 3, OIIO::TypeDesc::UINT8);
-  spec.attribute("Compression", "jpeg:92");
-  if (!out->open(tmp.string(), spec) || !out->write_image(OIIO::TypeDesc::UINT8, rgb.data()) ||
-      !out->close()) {
+  try {
+    image::write_jpeg(tmp, width, height, rgb);
+  } catch (...) {
     std::error_code ec;
     fs::remove(tmp, ec);
-    throw bad_input(path.string() + ": cannot write JPEG (" + out->geterror() + ")");
+    throw;
   }
   std::error_code ec;
   fs::rename(tmp, path, ec);

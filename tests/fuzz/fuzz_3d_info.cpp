@@ -5,10 +5,9 @@
 // also has a target of its own, fuzz_jointstate.cpp, which checks the values it reads.)
 // Built and run by ctest when clang's libFuzzer is available (CMakeLists.txt, HOIFIT_FUZZ);
 // by hand:
-//   clang++-14 -std=c++20 -g -O1 -fsanitize=fuzzer,address,undefined -Iinclude \
-//     tests/fuzz/fuzz_3d_info.cpp src/io/video.cpp \
-//     src/io/body.cpp src/io/npy.cpp src/io/obj.cpp src/io/fileio.cpp \
-//     -lOpenImageIO -lOpenImageIO_Util -o fuzz_3d_info
+//   clang++-14 -std=c++20 -g -O1 -fsanitize=fuzzer,address,undefined -Iinclude -Isrc \
+//     tests/fuzz/fuzz_3d_info.cpp src/io/video.cpp src/io/body.cpp src/io/npy.cpp \
+//     src/io/obj.cpp src/io/fileio.cpp src/io/image.cpp src/io/image_stb.cpp -o fuzz_3d_info
 #include <cmath>
 #include <cstdint>
 #include <cstdlib>
