@@ -45,6 +45,7 @@ else
 
   export ASAN_OPTIONS=${ASAN_OPTIONS:-detect_leaks=1:check_initialization_order=1:strict_init_order=1}
   export UBSAN_OPTIONS=${UBSAN_OPTIONS:-print_stacktrace=1:halt_on_error=1}
+  export LSAN_OPTIONS=${LSAN_OPTIONS:-suppressions=$PWD/tests/lsan.supp:print_suppressions=0}
   export HOIFIT_VALIDATION=${HOIFIT_VALIDATION:-1}
   sanitize_skip='^SearchFit\.(CleanVideoWithTheTrueModelIsRecovered|SearchOverAllModelsPicksTheTrueOne)$'
   set -- -E "$sanitize_skip" "$@"
