@@ -1,7 +1,6 @@
 // The D3D-HOI video folder reader (see video.hpp for the layout and the matching rule).
 #include "hoifit/video.hpp"
 
-
 #include <algorithm>
 #include <charconv>
 #include <cmath>
@@ -227,10 +226,6 @@ class InfoParser {
   std::string name_;
   std::vector<std::string_view> lines_;
 };
-
-// ---------------------------------------------------------------------------------------
-// Images
-// ---------------------------------------------------------------------------------------
 
 // ---------------------------------------------------------------------------------------
 // Matching files to frames
