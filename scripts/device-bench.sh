@@ -15,7 +15,8 @@
 #          `hoifit bench search` on Vulkan (1, 8, 32, 128 combinations, 200 iterations) and
 #          on the CPU (32 combinations, 20 iterations), and compare-backends.sh on three
 #          categories at 128 px; each step under its own time limit (8.5 minutes in all),
-#          its output in OUT/<step>.txt (and .json), a summary in OUT/summary.txt.
+#          its output in OUT/<step>.txt (and .json), a summary in OUT/summary.txt; exit
+#          status 1 when a step failed or ran out of time (after all of them ran).
 # Environment: DEVICE_BENCH_QUICK=1 shrinks every step to seconds (to try the script here,
 # on lavapipe).
 set -euo pipefail
@@ -80,7 +81,9 @@ run() {
     echo "== $name: $*" | tee -a "$summary"
     timeout "$limit" "$@" >"$out/$name.txt" 2>&1 || status=$?
     echo "   status $status after $((SECONDS - start)) s (limit $limit s)" | tee -a "$summary"
+    [ "$status" -eq 0 ] || failed="$failed $name"
   }
+  local failed=""
   {
     echo "machine: $(uname -srm), $(nproc) CPUs"
     nvidia-smi --query-gpu=name,driver_version,memory.total --format=csv,noheader 2>/dev/null || true
@@ -92,11 +95,15 @@ run() {
     --mask-size "$mask" --iters "$iters" --json "$out/search-vulkan.json"
   step search-cpu 90 hoifit bench search --backend cpu --combos 32 --frames "$frames" \
     --mask-size "$mask" --iters "$cpu_iters" --json "$out/search-cpu.json"
-  step compare 180 bash "$root/scripts/compare-backends.sh" "${cb[@]}" --out /tmp/device-compare
+  step compare 180 bash "$root/scripts/compare-backends.sh" "${cb[@]}" --out "$out/compare"
   for name in devices raster search-vulkan search-cpu compare; do
     echo "--- $name (last lines)"
     tail -n 12 "$out/$name.txt"
   done | tee -a "$summary"
+  if [ -n "$failed" ]; then
+    echo "device-bench: failed or timed out:$failed" | tee -a "$summary"
+    return 1
+  fi
 }
 
 case "${1:-}" in

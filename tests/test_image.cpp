@@ -73,16 +73,17 @@ TEST(ImageBackends, StbReadsWhatOpenImageIoReadsFromLosslessFiles) {
       const std::vector<uint8_t> pixels = pattern<uint8_t>(w, h, channels);
       write_with_oiio(path, w, h, channels, pixels);
       const std::string what = path.filename().string();
-      const image::Pixels hs = image::stb::read_header(path), ho = image::oiio::read_header(path);
+      const image::Pixels hs = image::kStb.read_header(path),
+                          ho = image::kOpenImageIO.read_header(path);
       expect_same(hs, ho, what);
-      const image::Pixels s = image::stb::read_u8(path), o = image::oiio::read_u8(path);
+      const image::Pixels s = image::kStb.read_u8(path), o = image::kOpenImageIO.read_u8(path);
       expect_same(s, o, what);
       EXPECT_EQ(s.u8, o.u8) << what;
       if (std::string(ext) == ".png") {
         EXPECT_EQ(s.u8, pixels) << what;
       }
-      const image::Pixels fs = image::stb::read_first_channel(path);
-      const image::Pixels fo = image::oiio::read_first_channel(path);
+      const image::Pixels fs = image::kStb.read_first_channel(path);
+      const image::Pixels fo = image::kOpenImageIO.read_first_channel(path);
       ASSERT_EQ(fs.f32.size(), std::size_t(w) * h) << what;
       ASSERT_EQ(fs.f32.size(), fo.f32.size()) << what;
       for (std::size_t i = 0; i < fs.f32.size(); ++i) {
@@ -96,8 +97,8 @@ TEST(ImageBackends, StbReadsWhatOpenImageIoReadsFromLosslessFiles) {
   std::vector<uint16_t> deep = pattern<uint16_t>(w, h, 1);
   deep[5] = 1;
   write_with_oiio(path, w, h, 1, deep);
-  const image::Pixels s = image::stb::read_first_channel(path);
-  const image::Pixels o = image::oiio::read_first_channel(path);
+  const image::Pixels s = image::kStb.read_first_channel(path);
+  const image::Pixels o = image::kOpenImageIO.read_first_channel(path);
   ASSERT_EQ(s.f32.size(), o.f32.size());
   for (std::size_t i = 0; i < s.f32.size(); ++i) {
     ASSERT_NEAR(s.f32[i], o.f32[i], 1e-6) << "pixel " << i;
@@ -116,10 +117,10 @@ TEST(ImageBackends, JpegsDecodeAlikeAndEachReadsTheOthersJpeg) {
     }
   }
   const fs::path by_stb = dir.path() / "stb.jpg", by_oiio = dir.path() / "oiio.jpg";
-  image::stb::write_jpeg(by_stb, w, h, rgb);
-  image::oiio::write_jpeg(by_oiio, w, h, rgb);
+  image::kStb.write_jpeg(by_stb, w, h, rgb);
+  image::kOpenImageIO.write_jpeg(by_oiio, w, h, rgb);
   for (const fs::path& path : {by_stb, by_oiio}) {
-    const image::Pixels s = image::stb::read_u8(path), o = image::oiio::read_u8(path);
+    const image::Pixels s = image::kStb.read_u8(path), o = image::kOpenImageIO.read_u8(path);
     expect_same(s, o, path.filename().string());
     ASSERT_EQ(s.u8.size(), rgb.size());
     ASSERT_EQ(o.u8.size(), rgb.size());
@@ -146,17 +147,11 @@ TEST(ImageBackends, BadFilesAreNamedErrorsInBoth) {
   write_with_oiio(cut, 40, 40, 3, pattern<uint8_t>(40, 40, 3));
   const std::string whole = hoifit::read_file(cut, 1 << 20);
   hoifit::write_file_atomic(cut, whole.substr(0, 80));
-  for (const bool stb : {true, false}) {
-    auto header = [&](const fs::path& p) {
-      return stb ? image::stb::read_header(p) : image::oiio::read_header(p);
-    };
-    auto pixels = [&](const fs::path& p) {
-      return stb ? image::stb::read_u8(p) : image::oiio::read_u8(p);
-    };
-    auto mask = [&](const fs::path& p) {
-      return stb ? image::stb::read_first_channel(p) : image::oiio::read_first_channel(p);
-    };
-    SCOPED_TRACE(stb ? "stb" : "oiio");
+  for (const image::Codec* codec : {&image::kStb, &image::kOpenImageIO}) {
+    auto header = [&](const fs::path& p) { return codec->read_header(p); };
+    auto pixels = [&](const fs::path& p) { return codec->read_u8(p); };
+    auto mask = [&](const fs::path& p) { return codec->read_first_channel(p); };
+    SCOPED_TRACE(codec->name);
     EXPECT_TRUE(throws_bad_input_with([&] { header(junk); },
                                       {junk.string() + ": cannot open image ("}));
     EXPECT_TRUE(throws_bad_input_with([&] { pixels(missing); },
@@ -164,7 +159,7 @@ TEST(ImageBackends, BadFilesAreNamedErrorsInBoth) {
     EXPECT_TRUE(throws_bad_input_with([&] { pixels(cut); }, {cut.string() + ": cannot "}));
     EXPECT_TRUE(throws_bad_input_with([&] { mask(cut); }, {cut.string() + ": cannot "}));
   }
-  EXPECT_STREQ(image::kImageBackend, "OpenImageIO");
+  EXPECT_STREQ(image::codec().name, "OpenImageIO");
 }
 
 // The portable build (CMakeLists.txt, HOIFIT_PORTABLE) leaves out image_oiio.cpp and

@@ -5,22 +5,12 @@
 
 namespace hoifit::image {
 
+const Codec& codec() {
 #ifdef HOIFIT_WITH_OIIO
-namespace impl = oiio;
-const char* const kImageBackend = "OpenImageIO";
+  return kOpenImageIO;
 #else
-namespace impl = stb;
-const char* const kImageBackend = "stb_image";
+  return kStb;
 #endif
-
-Pixels read_header(const std::filesystem::path& path) { return impl::read_header(path); }
-Pixels read_u8(const std::filesystem::path& path) { return impl::read_u8(path); }
-Pixels read_first_channel(const std::filesystem::path& path) {
-  return impl::read_first_channel(path);
-}
-void write_jpeg(const std::filesystem::path& path, int width, int height,
-                const std::vector<std::uint8_t>& rgb) {
-  impl::write_jpeg(path, width, height, rgb);
 }
 
 void check_size(const std::filesystem::path& path, int width, int height, int depth,

@@ -6,7 +6,7 @@
 #include "hoifit/error.hpp"
 #include "io/image.hpp"
 
-namespace hoifit::image::oiio {
+namespace hoifit::image {
 namespace {
 
 // OpenImageIO's message on one line.
@@ -37,15 +37,13 @@ void read(OIIO::ImageInput& in, const std::filesystem::path& path, int channels,
   in.close();
 }
 
-}  // namespace
-
-Pixels read_header(const std::filesystem::path& path) {
+Pixels file_header(const std::filesystem::path& path) {
   Pixels p;
   open(path, p)->close();
   return p;
 }
 
-Pixels read_u8(const std::filesystem::path& path) {
+Pixels file_u8(const std::filesystem::path& path) {
   Pixels p;
   const auto in = open(path, p);
   p.u8.resize(std::size_t(p.width) * std::size_t(p.height) * std::size_t(p.channels));
@@ -53,7 +51,7 @@ Pixels read_u8(const std::filesystem::path& path) {
   return p;
 }
 
-Pixels read_first_channel(const std::filesystem::path& path) {
+Pixels file_first_channel(const std::filesystem::path& path) {
   Pixels p;
   const auto in = open(path, p);
   p.f32.resize(std::size_t(p.width) * std::size_t(p.height));
@@ -61,8 +59,8 @@ Pixels read_first_channel(const std::filesystem::path& path) {
   return p;
 }
 
-void write_jpeg(const std::filesystem::path& path, int width, int height,
-                const std::vector<std::uint8_t>& rgb) {
+void file_jpeg(const std::filesystem::path& path, int width, int height,
+               const std::vector<std::uint8_t>& rgb) {
   auto out = OIIO::ImageOutput::create(path.string());
   if (!out) throw bad_input(path.string() + ": cannot create a JPEG writer");
   OIIO::ImageSpec spec(width, height, 3, OIIO::TypeDesc::UINT8);
@@ -74,4 +72,8 @@ void write_jpeg(const std::filesystem::path& path, int width, int height,
   }
 }
 
-}  // namespace hoifit::image::oiio
+}  // namespace
+
+const Codec kOpenImageIO = {"OpenImageIO", file_header, file_u8, file_first_channel, file_jpeg};
+
+}  // namespace hoifit::image

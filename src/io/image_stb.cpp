@@ -15,7 +15,7 @@
 #define STB_IMAGE_WRITE_IMPLEMENTATION
 #include <stb/stb_image_write.h>
 
-namespace hoifit::image::stb {
+namespace hoifit::image {
 namespace {
 
 using File = std::unique_ptr<FILE, int (*)(FILE*)>;
@@ -46,14 +46,12 @@ std::unique_ptr<T, void (*)(void*)> owned(T* data) {
   return {data, &stbi_image_free};
 }
 
-}  // namespace
-
-Pixels read_header(const std::filesystem::path& path) {
+Pixels file_header(const std::filesystem::path& path) {
   const File f = open_file(path);
   return header(f.get(), path);
 }
 
-Pixels read_u8(const std::filesystem::path& path) {
+Pixels file_u8(const std::filesystem::path& path) {
   const File f = open_file(path);
   Pixels p = header(f.get(), path);
   int w = 0, h = 0, c = 0;
@@ -65,7 +63,7 @@ Pixels read_u8(const std::filesystem::path& path) {
   return p;
 }
 
-Pixels read_first_channel(const std::filesystem::path& path) {
+Pixels file_first_channel(const std::filesystem::path& path) {
   const File f = open_file(path);
   Pixels p = header(f.get(), path);
   const std::size_t n = std::size_t(p.width) * std::size_t(p.height);
@@ -92,12 +90,16 @@ Pixels read_first_channel(const std::filesystem::path& path) {
   return p;
 }
 
-void write_jpeg(const std::filesystem::path& path, int width, int height,
-                const std::vector<std::uint8_t>& rgb) {
+void file_jpeg(const std::filesystem::path& path, int width, int height,
+               const std::vector<std::uint8_t>& rgb) {
   if (rgb.size() != std::size_t(width) * std::size_t(height) * 3 ||
       stbi_write_jpg(path.c_str(), width, height, 3, rgb.data(), 92) == 0) {
     throw bad_input(path.string() + ": cannot write JPEG");
   }
 }
 
-}  // namespace hoifit::image::stb
+}  // namespace
+
+const Codec kStb = {"stb_image", file_header, file_u8, file_first_channel, file_jpeg};
+
+}  // namespace hoifit::image

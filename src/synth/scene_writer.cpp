@@ -48,6 +48,11 @@ void write_jpeg_atomic(const fs::path& path, int width, int height,
                                              std::to_string(getpid()) + ".jpg");
   try {
     image::write_jpeg(tmp, width, height, rgb);
+  } catch (const Error& e) {
+    // Named by the file asked for; the writer's message names the temporary one.
+    std::error_code ec;
+    fs::remove(tmp, ec);
+    throw Error(e.kind(), path.string() + ": cannot write (" + e.what() + ")");
   } catch (...) {
     std::error_code ec;
     fs::remove(tmp, ec);
