@@ -196,9 +196,11 @@ SearchOptions quick_options(uint32_t mask_size, uint32_t iterations) {
 // The accuracy bar on clean videos with the true model, part and hand given. Kept
 // fast: 12 frames and 128x128 masks instead of 20-40 frames and 256x256 (at 64x64 the
 // fridge, ~30 px tall, missed 5 cm by the quantisation of its silhouette: 6.2 cm; the
-// full-size runs are scripts/bench-accuracy.sh's job). Measured: fridge 0.54 deg, 3.21 cm,
-// 1.15 deg, 1.49 cm (inferred window 2-8, the truth's 1-8); chest 1.85 deg, 2.85 cm, 0.73 cm,
-// 0.87 cm (window 1-6, exact). The window rule before (mask change next to a palm) found the
+// full-size runs are scripts/bench-accuracy.sh's job). Measured: fridge 0.55 deg, 3.78 cm,
+// 1.14 deg, 1.84 cm (inferred window 2-8, the truth's 1-8); chest 1.46 deg, 4.85 cm, 0.88 cm,
+// 1.09 cm (window 1-6, exact); with the start's motion 0 (before follow_palm) 0.54, 3.21,
+// 1.15, 1.49 and 1.85, 2.85, 0.73, 0.87: the chest's location is now near the bar (4.85
+// against 5 cm). The window rule before (mask change next to a palm) found the
 // fridge's 1-8 (0.87 cm) and the chest's 2-5 (4.90 cm: 3 m away, seen at 45 deg, the chest
 // was fitted 1.5 % too large and as much too far).
 TEST(SearchFit, CleanVideoWithTheTrueModelIsRecovered) {
@@ -384,6 +386,43 @@ TEST(SearchInit, GtStartsTheTrueCombinationAtTheTruth) {
   }
   auto rasterizer = make_cpu_rasterizer(2);
   EXPECT_THROW(fit_video(s.video, s.models, *rasterizer, o), Error) << "no true combination";
+}
+
+// --init auto starts the part's motion where the palm takes it (search.cpp, follow_palm):
+// before any step (lr ~0, one iteration) the start's motion, over the inferred window and
+// after it, is close to the truth on a clean video with a door and one with a drawer; the
+// reference's start (motion 0) is off by the whole opening. Measured: the drawer's start is
+// the truth's (0.00 cm off); the door's is 0.35x its opening off (19.7 deg against 55.7),
+// since the window's first frame, taken as closed, is already 10 deg open, and the start's
+// scale (from the masks' box) makes the door's radius ~1.2x too long.
+TEST(SearchInit, AutoStartsThePartFollowingThePalm) {
+  for (const char* category : {"refrigerator", "storage_prismatic"}) {
+    SCOPED_TRACE(category);
+    SynthVideo s(category, SynthPreset::Clean, 12, 3);
+    SearchOptions o = quick_options(32, 1);
+    o.lr = 1e-9;
+    o.model_id = s.truth->id;
+    o.part = s.scene.part;
+    o.hand = s.scene.hand;
+    auto rasterizer = make_cpu_rasterizer(2);
+    const FitResult r = fit_video(s.video, s.models, *rasterizer, o);
+    ASSERT_FALSE(r.interaction_frames.empty());
+    const std::vector<double>& truth = *s.video.part_motion;
+    ASSERT_EQ(r.part_motion.size(), truth.size());
+    double error = 0, opening = 0;
+    const uint32_t first = r.interaction_frames.front();
+    for (uint32_t t = first; t < truth.size(); ++t) {
+      error += std::abs(r.part_motion[t] - truth[t]);
+      opening += std::abs(truth[t] - truth[first]);
+    }
+    const double n = double(truth.size() - first);
+    std::printf(
+        "[ info ] %s: start's motion %.2f off the truth from frame %u on (the truth "
+        "opens %.2f on average there)\n",
+        category, error / n, first, opening / n);
+    EXPECT_GT(opening / n, 10.0);
+    EXPECT_LT(error, 0.5 * opening);
+  }
 }
 
 TEST(SearchFailures, NonFiniteCombinationIsStoppedAndTheOthersGoOn) {

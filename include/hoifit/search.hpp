@@ -16,9 +16,15 @@
 //   reference  identity rotation, (0, 0, 250) cm, motion 0, s = ratio = extent * size guess
 //              (laptop 5, fridge 100, the reference's small fridge 10797: 20, else 50);
 //   auto       rotation from the person's facing and ground normals (the object's front faces
-//              the person, its up is the person's up), depth from the person (the mean depth
-//              of the body over the interaction frames), x and y from the masks' box centre at
-//              that depth, and a uniform scale that gives the mask's height at that depth.
+//              the person, its up is the person's up); per combination, depth from its palm
+//              (the palm's mean depth over the interaction frames plus half the object's
+//              depth at the scale that gives the masks' box diagonal there), x and y from the
+//              masks' box centre at that depth; and the part's motion following the palm:
+//              closed at the window's first frame, then opened by how far the palm has
+//              moved from there (a door's angle from the chord 2 r sin(theta/2), r the
+//              contact vertex's distance from the hinge; a drawer's offset the distance
+//              itself), in the direction the joint's range opens, clamped to the range, held
+//              after the window.
 //   gt         a diagnostic: as auto, but the combinations of the true model and part
 //              (3d_info.txt) start at the ground truth (rotation, translation, dimensions,
 //              jointstate.txt's motion; the contact curve's rotation identity, offset 0). Does

@@ -427,6 +427,53 @@ void place_at_palm(const Video& video, const FitProblem& problem, const HumanTra
   }
 }
 
+// --init auto per combination: the part's motion follows the palm through the window. The
+// contact term matches the contact vertex's curve to the palm's up to a rigid motion, so
+// what the palm gives is how far it has moved from the window's first frame, |p_t - p_0|:
+// for a revolute part whose contact vertex lies r from the axis, the chord 2 r sin(theta/2);
+// for a prismatic one, the offset itself. The motion starts at 0 (closed, as the
+// reference's start) in the window's first frame, opens in the direction its range allows,
+// clamped to the range, and holds its last value after the window (and 0 before it).
+void follow_palm(const FitProblem& problem, const HumanTrack& human,
+                 const std::vector<uint32_t>& window, const ArticulatedModel& model,
+                 const Combination& combo, std::vector<double>& p) {
+  if (window.empty()) return;
+  const Joint& joint = model.joints[combo.part];
+  const bool prismatic = joint.type == JointType::Prismatic;
+  const double direction = std::abs(joint.upper) >= std::abs(joint.lower) ? 1.0 : -1.0;
+  // The contact vertex's distance from the axis, in cm at the start's scale (the part
+  // turns about the unscaled axis through the scaled origin, pose.cpp; prismatic motion is
+  // a translation in cm after the scaling).
+  const auto& v = model.vertices[combo.contact_vertex];
+  Vec3d d{};
+  for (int k = 0; k < 3; ++k) d[k] = combo.ratio[k] * (double(v[k]) - joint.origin[k]);
+  const Vec3d& axis = joint.axis;
+  const double along = d[0] * axis[0] + d[1] * axis[1] + d[2] * axis[2];
+  const double r =
+      std::hypot(d[0] - along * axis[0], d[1] - along * axis[1], d[2] - along * axis[2]);
+  const auto& palms = human.palm_cm[int(combo.hand)];
+  std::optional<Vec3d> start;
+  double theta = 0;  // the joint's value as stored (radians, or cm / 100)
+  std::vector<double> resolved = resolve_motion(problem, p);
+  const uint32_t first = *std::min_element(window.begin(), window.end());
+  const uint32_t last = *std::max_element(window.begin(), window.end());
+  for (uint32_t t = first; t < problem.frames; ++t) {
+    if (t <= last && palms[t]) {
+      const Vec3d& q = *palms[t];
+      if (!start) start = q;
+      const double chord = std::hypot(q[0] - (*start)[0], q[1] - (*start)[1], q[2] - (*start)[2]);
+      // Stored as the parameters store it (prismatic: cm / 100), which is what the range
+      // term compares with the joint's limits.
+      const double value =
+          prismatic ? chord / 100.0
+                    : (r > 1e-6 ? 2.0 * std::asin(std::min(1.0, chord / (2.0 * r))) : 0.0);
+      theta = std::clamp(direction * value, joint.lower, joint.upper);
+    }
+    resolved[P::kMotion + t] = theta;
+  }
+  p = raw_motion(problem, resolved);
+}
+
 // --init gt: the true model's and part's combinations start at the ground truth.
 void start_at_truth(const Video& video, const FitProblem& problem, const Models& models,
                     const std::vector<Combination>& combos,
@@ -483,6 +530,7 @@ std::vector<std::vector<double>> initial_parameters(const Video& video, const Fi
     for (std::size_t c = 0; c < combos.size(); ++c) {
       place_at_palm(video, problem, human, window, fx, fy, body_depth, diagonal_px,
                     *models[combos[c].model], combos[c], params[c]);
+      follow_palm(problem, human, window, *models[combos[c].model], combos[c], params[c]);
     }
   }
   if (init == InitMode::Truth) start_at_truth(video, problem, models, combos, params);
