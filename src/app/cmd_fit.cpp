@@ -49,8 +49,10 @@ include/hoifit/result.hpp).
   --config F        weights config (JSON; `--print-config` prints the defaults)
   --weights LIST    override weights: name=value,name=value (names: see --print-config)
   --window W        auto (default: inferred from masks and palms) or gt (jointstate.txt)
-  --init I          auto (default: from the person and the masks), reference, or gt (a
-                    diagnostic: the true model and part start at the ground truth)
+  --init I          auto (default: pose from the person and the masks, the part's motion
+                    following the palm), reference (the reference's: identity, 250 cm,
+                    motion 0), or gt (a diagnostic: the true model and part start at the
+                    ground truth)
   --selection S     how combinations are ranked: model-by-mask (default: the model whose
                     combinations reach the lowest mask term, then within it the reference's
                     selection energy without its size prior), no-size (that energy over all
