@@ -29,6 +29,13 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
+# Mesa's lavapipe as the only Vulkan driver.
+use_lavapipe() {
+  local icd=/usr/share/vulkan/icd.d/lvp_icd.x86_64.json
+  [ -f "$icd" ] || { echo "test: lavapipe ICD $icd missing (package mesa-vulkan-drivers)"; exit 1; }
+  export VK_ICD_FILENAMES="$icd" VK_DRIVER_FILES="$icd"
+}
+
 if [ "${1:-}" = "--portable" ]; then
   scripts/setup.sh
   scripts/device-bench.sh prepare
@@ -38,9 +45,8 @@ if [ "${1:-}" = "--portable" ]; then
   fi
   tmp=$(mktemp -d)
   trap 'rm -rf "$tmp"' EXIT
-  icd=/usr/share/vulkan/icd.d/lvp_icd.x86_64.json
-  [ -f "$icd" ] || { echo "test: lavapipe ICD $icd missing (package mesa-vulkan-drivers)"; exit 1; }
-  export VK_ICD_FILENAMES="$icd" VK_DRIVER_FILES="$icd" HOIFIT_VALIDATION=sync
+  use_lavapipe
+  export HOIFIT_VALIDATION=sync
   DEVICE_BENCH_QUICK=1 scripts/device-bench.sh run "$tmp/bench" ||
     { echo "test: device-bench.sh run failed (its summary above)"; exit 1; }
   if grep -rl "\[vulkan validation\]" "$tmp/bench"; then
@@ -103,9 +109,7 @@ else
 fi
 
 if [ "${HOIFIT_TEST_ICD:-lavapipe}" = "lavapipe" ]; then
-  icd=/usr/share/vulkan/icd.d/lvp_icd.x86_64.json
-  [ -f "$icd" ] || { echo "test: lavapipe ICD $icd missing (package mesa-vulkan-drivers)"; exit 1; }
-  export VK_ICD_FILENAMES="$icd" VK_DRIVER_FILES="$icd"
+  use_lavapipe
 fi
 export HOIFIT_VALIDATION=${HOIFIT_VALIDATION:-sync}
 # The validation layer's own checks are independent of the thread count; keep lavapipe to
