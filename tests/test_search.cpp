@@ -425,6 +425,50 @@ TEST(SearchInit, AutoStartsThePartFollowingThePalm) {
   }
 }
 
+// The motion rescan (SearchOptions::rescan_at; search.cpp, rescan_motion) moves the frames
+// the hand does not hold to where their masks put the part: the true combination starts at
+// the truth (--init gt) except that its part is closed after the interaction window, with
+// lr ~0 and the rescan at the second of two iterations. After it those frames lie within
+// half a level's spacing (the joint's range / 6) of the truth; the frames up to the window's
+// first are held as they were; with the rescan off they stay closed.
+TEST(SearchRescan, FramesAfterTheWindowMoveToWhereTheirMasksPutThePart) {
+  for (const char* category : {"refrigerator", "storage_prismatic"}) {
+    SCOPED_TRACE(category);
+    SynthVideo s(category, SynthPreset::Clean, 12, 3);
+    const std::vector<double> truth = *s.video.part_motion;
+    SearchOptions o = quick_options(64, 2);
+    o.init = InitMode::Truth;
+    o.lr = 1e-9;
+    o.model_id = s.truth->id;
+    o.part = s.video.annotation->part_id;
+    o.hand = s.scene.hand;
+    o.rescan_at = 0.5;
+    auto rasterizer = make_cpu_rasterizer(2);
+    const std::vector<uint32_t> window =
+        fit_video(s.video, s.models, *rasterizer, o).interaction_frames;
+    ASSERT_FALSE(window.empty());
+    const uint32_t first = window.front(), last = window.back();
+    ASSERT_LT(last + 3, truth.size()) << "needs frames after the window";
+    for (std::size_t t = last + 1; t < truth.size(); ++t) (*s.video.part_motion)[t] = 0.0;
+    const Joint& joint = s.truth->joints.at(*o.part);
+    const bool prismatic = joint.type == JointType::Prismatic;
+    const double unit = prismatic ? 100.0 : 180.0 / 3.14159265358979;  // stored -> deg or cm
+    const double spacing = (joint.upper - joint.lower) * unit / 6.0;
+    const FitResult on = fit_video(s.video, s.models, *rasterizer, o);
+    o.rescan_at = 0;
+    const FitResult off = fit_video(s.video, s.models, *rasterizer, o);
+    ASSERT_EQ(on.interaction_frames, window);
+    for (uint32_t t = 0; t <= first; ++t) EXPECT_NEAR(on.part_motion[t], truth[t], 1e-4) << t;
+    for (std::size_t t = last + 1; t < truth.size(); ++t) {
+      std::printf("[ info ] %s frame %zu: truth %.2f, rescan %.2f, without %.2f\n", category, t,
+                  truth[t], on.part_motion[t], off.part_motion[t]);
+      EXPECT_GT(std::abs(truth[t]), spacing) << t;
+      EXPECT_NEAR(on.part_motion[t], truth[t], 0.5 * spacing + 1e-6) << t;
+      EXPECT_NEAR(off.part_motion[t], 0.0, 1e-4) << t;
+    }
+  }
+}
+
 TEST(SearchFailures, NonFiniteCombinationIsStoppedAndTheOthersGoOn) {
   SynthVideo s("refrigerator", SynthPreset::Clean, 4, 2);
   SearchOptions o = quick_options(32, 6);

@@ -172,6 +172,7 @@ class BatchEnergy {
     double total = 0;  // the terms active at this iteration
     TermValues terms;
     std::vector<double> grad;  // d total / d params (when asked)
+    std::vector<double> frame_mask;  // the mask term's share of each frame (they sum to it)
     bool finite = true;        // false: a non-finite energy or gradient
   };
   // params[c]: the parameter vector of combos[c]. iteration: 0-based (for the windows).

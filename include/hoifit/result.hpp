@@ -39,7 +39,8 @@
 //                "iterations": 200, "lr": 0.05, "init": "auto" | "reference" | "gt",
 //                "selection": "model-by-mask" | "no-size" | "reference", "motion": "steps" |
 //                "reference", "ground": "heels" | "reference", "window": "auto" | "gt",
-//                "window_how": "..", "depth": "contact" | "reference", "focal_px": ..,
+//                "window_how": "..", "depth": "contact" | "reference", "rescan_at": 0.4
+//                (the motion rescan's fraction of the iterations; 0: off), "focal_px": ..,
 //                "hoifit_version": "0.1.0"}
 #pragma once
 #include <array>

@@ -75,6 +75,11 @@ include/hoifit/result.hpp).
   --sigma-final P   the blur it anneals to, in squared mask pixels (default 0.05; 0: no
                     annealing, the reference's behaviour)
   --anneal B,E      anneal from fraction B to E of the iterations (default 0.5,0.75)
+  --rescan F        at fraction F of the iterations (default 0.4; 0: off, the reference's
+                    behaviour) render the part at 7 values over its range in every frame,
+                    and give the frames the hand does not hold the values that minimise
+                    their mask terms plus the smoothness (a Viterbi pass), kept where the
+                    whole energy falls
   --quiet           no progress      --verbose  every combination's energy at the end
 )";
 
@@ -136,7 +141,7 @@ const std::vector<std::string> kBackends = {"auto", "vulkan", "cpu"};
 const std::set<std::string> kCommonOptions = {
     "cad",   "out",     "model",     "part",   "hand",  "backend",     "device", "iters",
     "lr",    "config",  "weights",   "window", "init",  "selection",   "motion", "ground",
-    "focal", "threads", "mask-size", "depth",  "sigma", "sigma-final", "anneal"};
+    "focal", "threads", "mask-size", "depth",  "sigma", "sigma-final", "anneal", "rescan"};
 
 Common parse_common(const Args& args) {
   Common c;
@@ -170,6 +175,7 @@ Common parse_common(const Args& args) {
   c.search.mask_size = uint32_t(args.integer("mask-size", 0, 0, 4096));
   c.search.sigma = args.number("sigma", c.search.sigma, 1e-12, 1.0);
   c.search.sigma_final_px2 = args.number("sigma-final", c.search.sigma_final_px2, 0.0, 1e6);
+  c.search.rescan_at = args.number("rescan", c.search.rescan_at, 0.0, 1.0);
   if (args.has("anneal")) {
     const std::string a = args.str("anneal", "");
     const auto comma = a.find(',');

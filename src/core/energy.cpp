@@ -520,6 +520,7 @@ std::vector<BatchEnergy::Evaluation> BatchEnergy::evaluate_resolved(
   for (std::size_t c = 0; c < C; ++c) {
     std::array<double, 2> total_sums{0.0, 0.0};
     double mask = 0;
+    out[c].frame_mask.resize(T);
     for (uint32_t t = 0; t < T; ++t) {
       const PosedItem& item = items[c * T + t];
       for (std::size_t k = 0; k < models_[item.model]->parts.size(); ++k) {
@@ -527,6 +528,7 @@ std::vector<BatchEnergy::Evaluation> BatchEnergy::evaluate_resolved(
         total_sums[1] += raster.parts[item.map_offset + k].uv[1];
       }
       mask += raster.energy[c * T + t];
+      out[c].frame_mask[t] = raster.energy[c * T + t];
     }
     Evaluation& e = out[c];
     if (gradients) e.grad.assign(params[c]->size(), 0.0);

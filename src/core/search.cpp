@@ -6,11 +6,12 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <limits>
 #include <nlohmann/json.hpp>
 #include <numbers>
-#include <limits>
 #include <numeric>
 
+#include "core/chain.hpp"
 #include "hoifit/error.hpp"
 
 namespace hoifit {
@@ -590,9 +591,115 @@ std::string settings_json(const SearchOptions& options, const FitProblem& proble
   settings["window"] = kWindowNames[size_t(options.window)];
   settings["window_how"] = window_how;
   settings["depth"] = kDepthNames[size_t(options.depth)];
+  settings["rescan_at"] = options.rescan_at;
   settings["focal_px"] = fx;
   settings["hoifit_version"] = "0.1.0";
   return settings.dump();
+}
+
+constexpr int kRescanLevels = 7;
+
+// The motion rescan (SearchOptions::rescan_at) of the active combinations; returns how many
+// combinations moved. The energy's terms that depend on a free frame's motion are its mask
+// term (the renderer's, per frame) and the smoothness of its steps (energy.cpp), with the
+// mask centre term through the rendered centroid: the Viterbi pass minimises the first two
+// exactly over the states, and the whole energy (forward) decides whether to keep it.
+std::size_t rescan_motion(BatchEnergy& energy, const FitProblem& problem, const HumanTrack& human,
+                          const Models& models, const std::vector<Combination>& combos,
+                          const std::vector<bool>& failed, uint32_t iteration,
+                          std::vector<std::vector<double>>& params, std::vector<Adam>& adam) {
+  const uint32_t T = problem.frames;
+  std::vector<std::size_t> active;
+  for (std::size_t c = 0; c < combos.size(); ++c) {
+    if (!failed[c]) active.push_back(c);
+  }
+  if (active.empty() || problem.interaction.empty() || T < 2) return 0;
+  const uint32_t first = *std::min_element(problem.interaction.begin(), problem.interaction.end());
+  std::vector<Combination> batch;
+  for (std::size_t c : active) batch.push_back(combos[c]);
+  auto forward = [&](const std::vector<Combination>& which,
+                     const std::vector<std::vector<double>>& candidate) {
+    std::vector<const std::vector<double>*> pointers;
+    for (const auto& p : candidate) pointers.push_back(&p);
+    return energy.evaluate(which, pointers, iteration, false);
+  };
+  std::vector<std::vector<double>> now, resolved;
+  for (std::size_t c : active) {
+    now.push_back(params[c]);
+    resolved.push_back(resolve_motion(problem, params[c]));
+  }
+  const std::vector<BatchEnergy::Evaluation> current = forward(batch, now);
+  // levels[l][i]: combination active[i] with the part at level l in every frame.
+  std::vector<std::vector<BatchEnergy::Evaluation>> levels;
+  std::vector<std::vector<double>> values(active.size());
+  for (int l = 0; l < kRescanLevels; ++l) {
+    std::vector<std::vector<double>> candidate;
+    for (std::size_t i = 0; i < active.size(); ++i) {
+      const Joint& joint = models[combos[active[i]].model]->joints[combos[active[i]].part];
+      const double value = joint.lower + (joint.upper - joint.lower) * l / (kRescanLevels - 1);
+      values[i].push_back(value);
+      std::vector<double> p = resolved[i];
+      for (uint32_t t = 0; t < T; ++t) p[P::kMotion + t] = value;
+      candidate.push_back(raw_motion(problem, p));
+    }
+    levels.push_back(forward(batch, candidate));
+  }
+  // The smoothness as energy.cpp has it: w mean over the steps not inside the window.
+  auto outside = [&](uint32_t t) {
+    return !(problem.in_interaction[t] && problem.in_interaction[t + 1]);
+  };
+  std::size_t steps = 0;
+  for (uint32_t t = 0; t + 1 < T; ++t) steps += outside(t) ? 1 : 0;
+  std::vector<double> step_weight(T - 1, 0.0);
+  for (uint32_t t = 0; t + 1 < T; ++t) {
+    if (outside(t)) step_weight[t] = problem.weights.smooth / double(steps);
+  }
+
+  std::vector<std::size_t> changed;
+  std::vector<std::vector<double>> proposals;
+  for (std::size_t i = 0; i < active.size(); ++i) {
+    const std::size_t c = active[i];
+    if (!current[i].finite) continue;
+    bool levels_finite = true;
+    for (int l = 0; l < kRescanLevels; ++l) levels_finite = levels_finite && levels[l][i].finite;
+    if (!levels_finite) continue;
+    const auto& palms = human.palm_cm[int(combos[c].hand)];
+    // Per frame its states: state 0 its current value, and a free frame also the levels.
+    std::vector<std::vector<ChainState>> states(T);
+    for (uint32_t t = 0; t < T; ++t) {
+      states[t].push_back({resolved[i][P::kMotion + t], current[i].frame_mask[t]});
+      const bool held = t <= first || (problem.in_interaction[t] && palms[t]);
+      if (held) continue;
+      for (int l = 0; l < kRescanLevels; ++l) {
+        states[t].push_back({values[i][l], levels[l][i].frame_mask[t]});
+      }
+    }
+    const std::vector<std::size_t> picked = cheapest_chain(states, step_weight);
+    std::vector<double> proposal = resolved[i];
+    bool moved = false;
+    for (uint32_t t = 0; t < T; ++t) {
+      moved = moved || picked[t] != 0;
+      proposal[P::kMotion + t] = states[t][picked[t]].value;
+    }
+    if (!moved) continue;
+    changed.push_back(i);
+    proposals.push_back(raw_motion(problem, proposal));
+  }
+  if (changed.empty()) return 0;
+  std::vector<Combination> which;
+  for (std::size_t i : changed) which.push_back(combos[active[i]]);
+  const std::vector<BatchEnergy::Evaluation> after = forward(which, proposals);
+  std::size_t kept = 0;
+  for (std::size_t j = 0; j < changed.size(); ++j) {
+    const std::size_t i = changed[j], c = active[i];
+    if (!after[j].finite || !(after[j].total < current[i].total)) continue;
+    params[c] = proposals[j];
+    if (!adam[c].m.empty()) {
+      for (uint32_t t = 0; t < T; ++t) adam[c].m[P::kMotion + t] = adam[c].v[P::kMotion + t] = 0;
+    }
+    ++kept;
+  }
+  return kept;
 }
 
 }  // namespace
@@ -676,8 +783,14 @@ FitResult fit_video(const Video& input_video, const Models& all_models, Rasteriz
     return std::make_pair(active, results);
   };
 
+  const uint32_t rescan_iteration =
+      options.rescan_at > 0 ? uint32_t(std::lround(options.rescan_at * options.iterations))
+                            : options.iterations;
   for (uint32_t iteration = 0; iteration < options.iterations; ++iteration) {
     if (options.stop != nullptr && options.stop->load()) throw internal_error(kInterrupted);
+    if (iteration == rescan_iteration && iteration > 0) {
+      rescan_motion(energy, problem, human, models, combos, failed, iteration, params, adam);
+    }
     auto [active, results] = run(iteration, true);
     const double lr = options.lr * std::pow(0.1, double(iteration / step_size));
     double best = std::numeric_limits<double>::infinity();
