@@ -119,15 +119,17 @@ struct SearchOptions {
   // motion 1.2 -> 34.5 deg) and the clean fridge 0.9 -> 2.8 cm.
   GroundMode ground = GroundMode::Reference;
   // The motion rescan (hoifit's): at this fraction of the iterations, per combination, the
-  // part is rendered at kRescanLevels values spread over its joint's range in every frame
-  // at once (forward only), and the frames the contact does not hold (after the window's
-  // first frame: outside the window, or inside it without this hand's palm) take the
-  // values that minimise their mask terms plus the smoothness between neighbours (a
+  // part is rendered at 7 values (search.cpp's kRescanLevels) over its joint's range in
+  // every frame at once (forward only), and the frames the contact does not hold (after the
+  // window's first frame: outside the window, or inside it without this hand's palm) take
+  // the values that minimise their mask terms plus the smoothness between neighbours (a
   // Viterbi pass over the frames, each free frame's states its current value and the
   // levels); kept only if the whole energy falls, the motion's Adam moments then reset.
   // Why: a door that swings over its own front hardly changes the silhouette as it starts
   // to open, so where the hand does not pull it (after the hand lets go; a frame without
   // the person) the mask gradient leaves it closed. 0: off (the reference's behaviour).
+  // Measured (27 benchmark videos, 128 px; README's Accuracy): location 19.6 -> 17.6 cm,
+  // motion 5.01 -> 3.51 deg, dimension 4.26 -> 3.84 cm; 9 fits changed, 18 the same.
   double rescan_at = 0.4;
   double sigma = 1e-4;
   double sigma_final_px2 = 0.05;
