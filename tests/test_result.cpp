@@ -50,6 +50,7 @@ FitResult sample_result() {
   best.selection_energy = 0.125;
   best.total_energy = 0.5;
   best.terms = {{"mask", 0.1}, {"contact", 0.025}};
+  best.rescanned = true;
   CombinationResult failed;
   failed.cad_id = "11700";
   failed.part = 0;
@@ -115,6 +116,8 @@ TEST(Result, RoundTripKeepsEveryField) {
   EXPECT_EQ(b.combinations[0].total_energy, 0.5);
   EXPECT_EQ(b.combinations[0].terms, a.combinations[0].terms);
   EXPECT_FALSE(b.combinations[0].failed);
+  EXPECT_TRUE(b.combinations[0].rescanned);
+  EXPECT_FALSE(b.combinations[1].rescanned);
   EXPECT_EQ(b.combinations[1].hand, Hand::Left);
   EXPECT_FALSE(b.combinations[1].selection_energy.has_value());
   EXPECT_TRUE(std::isnan(b.combinations[1].total_energy));
@@ -268,6 +271,11 @@ TEST_F(ResultFile, MissingKeys) {
   doc_["combinations"][1].erase("failure");
   EXPECT_TRUE(fails_with({"missing key 'combinations[1].failure'", "failed is true"}));
   doc_ = original;
+  // Files written before the motion rescan have no "rescanned": read as false.
+  doc_["combinations"][0].erase("rescanned");
+  write_json(path_, doc_);
+  EXPECT_FALSE(read_result(path_).combinations[0].rescanned);
+  doc_ = original;
   doc_["timing"].erase("peak_rss_mb");
   EXPECT_TRUE(fails_with({"missing key 'timing.peak_rss_mb'"}));
   doc_ = original;
@@ -339,6 +347,9 @@ TEST_F(ResultFile, WrongTypesAndLengths) {
   doc_ = original;
   doc_["combinations"][0]["failed"] = 0;
   EXPECT_TRUE(fails_with({"key 'combinations[0].failed' must be true or false"}));
+  doc_ = original;
+  doc_["combinations"][0]["rescanned"] = "yes";
+  EXPECT_TRUE(fails_with({"key 'combinations[0].rescanned' must be true or false"}));
   doc_ = original;
   doc_["timing"]["frames"] = 4;
   EXPECT_TRUE(fails_with({"key 'timing.frames' is 4, but 'frames' is 3"}));

@@ -458,6 +458,8 @@ TEST(SearchRescan, FramesAfterTheWindowMoveToWhereTheirMasksPutThePart) {
     o.rescan_at = 0;
     const FitResult off = fit_video(s.video, s.models, *rasterizer, o);
     ASSERT_EQ(on.interaction_frames, window);
+    EXPECT_TRUE(on.combinations.front().rescanned);  // and result.json says so
+    EXPECT_FALSE(off.combinations.front().rescanned);
     for (uint32_t t = 0; t <= first; ++t) EXPECT_NEAR(on.part_motion[t], truth[t], 1e-4) << t;
     for (std::size_t t = last + 1; t < truth.size(); ++t) {
       std::printf("[ info ] %s frame %zu: truth %.2f, rescan %.2f, without %.2f\n", category, t,

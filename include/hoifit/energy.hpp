@@ -113,6 +113,14 @@ struct FitProblem {
   // enter the total energy and the gradient at this iteration.
   bool center_on(uint32_t iteration) const { return iteration <= iterations / 2; }
   bool size_on(uint32_t iteration) const { return iteration > iterations / 2; }
+  // Whether the smoothness term counts the step (t, t + 1): every step not inside the
+  // interaction window (not both frames in it); smooth_steps() counts them (its mean's n).
+  bool smooth_step(uint32_t t) const { return !(in_interaction[t] && in_interaction[t + 1]); }
+  uint32_t smooth_steps() const {
+    uint32_t n = 0;
+    for (uint32_t t = 0; t + 1 < frames; ++t) n += smooth_step(t) ? 1 : 0;
+    return n;
+  }
   // The mask term's blur (RasterOptions::sigma, NDC^2 units): `sigma` (the reference's 1e-4)
   // until iteration anneal_begin, then geometrically down to sigma_final at anneal_end, held
   // after it (sigma_final == sigma: no annealing). See SearchOptions::sigma_final_px2.

@@ -26,7 +26,9 @@
 //   "combinations": [ {"cad_id", "part", "hand", "contact_vertex",
 //                      "selection_energy" (null when failed), "total_energy",
 //                      "terms": {"mask": .., "contact": .., ...} (weighted, final iteration),
-//                      "failed": false, "failure": "<why>" (only when failed)} ... ]
+//                      "failed": false, "failure": "<why>" (only when failed),
+//                      "rescanned": false (whether it took the motion rescan's proposal;
+//                      absent in older files: false)} ... ]
 //                   in ranking order (settings.selection: by selection energy, with
 //                   model-by-mask first by the model's lowest mask term), failed ones last;
 //                   [0] is the chosen one,
@@ -69,6 +71,7 @@ struct CombinationResult {
   std::map<std::string, double> terms;  // weighted terms at the final iteration
   bool failed = false;
   std::string failure;
+  bool rescanned = false;  // took the motion rescan's proposal (SearchOptions::rescan_at)
 };
 
 struct FitResult {

@@ -311,8 +311,9 @@ FitResult fit_one(const std::filesystem::path& video_dir, const std::string& cat
           std::printf("  %s part %u %s contact %u: FAILED (%s)\n", c.cad_id.c_str(), c.part,
                       hand_name(c.hand), c.contact_vertex, c.failure.c_str());
         } else {
-          std::printf("  %s part %u %s contact %u: %.6g\n", c.cad_id.c_str(), c.part,
-                      hand_name(c.hand), c.contact_vertex, *c.selection_energy);
+          std::printf("  %s part %u %s contact %u: %.6g%s\n", c.cad_id.c_str(), c.part,
+                      hand_name(c.hand), c.contact_vertex, *c.selection_energy,
+                      c.rescanned ? " (motion rescanned)" : "");
         }
       }
     }

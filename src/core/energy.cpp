@@ -372,12 +372,10 @@ TermValues BatchEnergy::rest_terms(const Combination& combo, const std::vector<d
   // far from its mask's, e.g. an open door beyond the blur radius of the closed one, has no
   // mask gradient of its own; issue 5's note).
   {
-    auto outside = [&](uint32_t t) { return !(pr.in_interaction[t] && pr.in_interaction[t + 1]); };
-    std::size_t n = 0;
-    for (uint32_t t = 0; t + 1 < T; ++t) n += outside(t) ? 1 : 0;
+    const std::size_t n = pr.smooth_steps();
     double sum = 0;
     for (uint32_t t = 0; t + 1 < T && n; ++t) {
-      if (!outside(t)) continue;
+      if (!pr.smooth_step(t)) continue;
       const double d = p[P::kMotion + t] - p[P::kMotion + t + 1];
       sum += d * d;
       g[P::kMotion + t] += 2.0 * w.smooth * d / double(n);

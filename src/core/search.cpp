@@ -599,21 +599,22 @@ std::string settings_json(const SearchOptions& options, const FitProblem& proble
 
 constexpr int kRescanLevels = 7;
 
-// The motion rescan (SearchOptions::rescan_at) of the active combinations; returns how many
-// combinations moved. The energy's terms that depend on a free frame's motion are its mask
-// term (the renderer's, per frame) and the smoothness of its steps (energy.cpp), with the
-// mask centre term through the rendered centroid: the Viterbi pass minimises the first two
-// exactly over the states, and the whole energy (forward) decides whether to keep it.
-std::size_t rescan_motion(BatchEnergy& energy, const FitProblem& problem, const HumanTrack& human,
-                          const Models& models, const std::vector<Combination>& combos,
-                          const std::vector<bool>& failed, uint32_t iteration,
-                          std::vector<std::vector<double>>& params, std::vector<Adam>& adam) {
+// The motion rescan (SearchOptions::rescan_at) of the active combinations; marks in
+// `rescanned` the combinations that took their proposal. The energy's terms that depend on a free
+// frame's motion are its mask term (the renderer's, per frame) and the smoothness of its steps
+// (energy.cpp), with the mask centre term through the rendered centroid: the Viterbi pass minimises
+// the first two exactly over the states, and the whole energy (forward) decides whether to keep it.
+void rescan_motion(BatchEnergy& energy, const FitProblem& problem, const HumanTrack& human,
+                   const Models& models, const std::vector<Combination>& combos,
+                   const std::vector<bool>& failed, uint32_t iteration,
+                   std::vector<std::vector<double>>& params, std::vector<Adam>& adam,
+                   std::vector<bool>& rescanned) {
   const uint32_t T = problem.frames;
   std::vector<std::size_t> active;
   for (std::size_t c = 0; c < combos.size(); ++c) {
     if (!failed[c]) active.push_back(c);
   }
-  if (active.empty() || problem.interaction.empty() || T < 2) return 0;
+  if (active.empty() || problem.interaction.empty() || T < 2) return;
   const uint32_t first = *std::min_element(problem.interaction.begin(), problem.interaction.end());
   std::vector<Combination> batch;
   for (std::size_t c : active) batch.push_back(combos[c]);
@@ -644,15 +645,11 @@ std::size_t rescan_motion(BatchEnergy& energy, const FitProblem& problem, const 
     }
     levels.push_back(forward(batch, candidate));
   }
-  // The smoothness as energy.cpp has it: w mean over the steps not inside the window.
-  auto outside = [&](uint32_t t) {
-    return !(problem.in_interaction[t] && problem.in_interaction[t + 1]);
-  };
-  std::size_t steps = 0;
-  for (uint32_t t = 0; t + 1 < T; ++t) steps += outside(t) ? 1 : 0;
+  // The smoothness as the energy has it: w mean over the steps it counts.
+  const uint32_t steps = problem.smooth_steps();
   std::vector<double> step_weight(T - 1, 0.0);
   for (uint32_t t = 0; t + 1 < T; ++t) {
-    if (outside(t)) step_weight[t] = problem.weights.smooth / double(steps);
+    if (problem.smooth_step(t)) step_weight[t] = problem.weights.smooth / double(steps);
   }
 
   std::vector<std::size_t> changed;
@@ -685,11 +682,10 @@ std::size_t rescan_motion(BatchEnergy& energy, const FitProblem& problem, const 
     changed.push_back(i);
     proposals.push_back(raw_motion(problem, proposal));
   }
-  if (changed.empty()) return 0;
+  if (changed.empty()) return;
   std::vector<Combination> which;
   for (std::size_t i : changed) which.push_back(combos[active[i]]);
   const std::vector<BatchEnergy::Evaluation> after = forward(which, proposals);
-  std::size_t kept = 0;
   for (std::size_t j = 0; j < changed.size(); ++j) {
     const std::size_t i = changed[j], c = active[i];
     if (!after[j].finite || !(after[j].total < current[i].total)) continue;
@@ -697,9 +693,8 @@ std::size_t rescan_motion(BatchEnergy& energy, const FitProblem& problem, const 
     if (!adam[c].m.empty()) {
       for (uint32_t t = 0; t < T; ++t) adam[c].m[P::kMotion + t] = adam[c].v[P::kMotion + t] = 0;
     }
-    ++kept;
+    rescanned[c] = true;
   }
-  return kept;
 }
 
 }  // namespace
@@ -753,7 +748,7 @@ FitResult fit_video(const Video& input_video, const Models& all_models, Rasteriz
   // host for each combination.
   BatchEnergy energy(problem, models, rasterizer, options.threads);
   std::vector<Adam> adam(C);
-  std::vector<bool> failed(C, false);
+  std::vector<bool> failed(C, false), rescanned(C, false);
   std::vector<std::string> failure(C);
   std::vector<std::vector<double>> curves(C);
   const bool with_size = options.selection == SelectionMode::Reference;
@@ -789,7 +784,8 @@ FitResult fit_video(const Video& input_video, const Models& all_models, Rasteriz
   for (uint32_t iteration = 0; iteration < options.iterations; ++iteration) {
     if (options.stop != nullptr && options.stop->load()) throw internal_error(kInterrupted);
     if (iteration == rescan_iteration && iteration > 0) {
-      rescan_motion(energy, problem, human, models, combos, failed, iteration, params, adam);
+      rescan_motion(energy, problem, human, models, combos, failed, iteration, params, adam,
+                    rescanned);
     }
     auto [active, results] = run(iteration, true);
     const double lr = options.lr * std::pow(0.1, double(iteration / step_size));
@@ -852,6 +848,7 @@ FitResult fit_video(const Video& input_video, const Models& all_models, Rasteriz
     r.contact_vertex = combos[c].contact_vertex;
     r.failed = failed[c];
     r.failure = failure[c];
+    r.rescanned = rescanned[c];
     if (!failed[c]) {
       r.selection_energy = selection(c);
       r.total_energy = final_total[c];

@@ -54,6 +54,7 @@ Json combination_json(const CombinationResult& c) {
               {"terms", std::move(terms)},
               {"failed", c.failed}};
   if (c.failed) out["failure"] = c.failure;
+  out["rescanned"] = c.rescanned;
   return out;
 }
 
@@ -272,6 +273,7 @@ CombinationResult read_combination(const Reader& in, const Json& value, const st
     }
     c.failure = in.string(value["failure"], sub("failure"));
   }
+  if (value.contains("rescanned")) c.rescanned = in.boolean(value["rescanned"], sub("rescanned"));
   return c;
 }
 
