@@ -8,13 +8,13 @@
 #          images through stb_image, no OpenImageIO, x86-64-v3) and fills .device/ with it,
 #          the libraries it needs beside glibc and libstdc++ (libvulkan.so.1,
 #          libtinyxml2.so.9, libmeshoptimizer.so.2d) and jq with its libraries (for
-#          compare-backends.sh); .device/ is git-ignored, about 7 MB.
+#          compare-backends.sh); .device/ is git-ignored, about 4.5 MB.
 #        scripts/device-bench.sh run OUT
 #          there (the device tool's command `bash scripts/device-bench.sh run $OUT`, with
 #          carry [".device"]): `hoifit devices`, `hoifit bench raster --backend both`,
 #          `hoifit bench search` on Vulkan (1, 8, 32, 128 combinations, 200 iterations) and
 #          on the CPU (32 combinations, 20 iterations), and compare-backends.sh on three
-#          categories at 128 px; each step under its own time limit (8.5 minutes in all),
+#          categories at 128 px; each step under its own time limit (9 minutes in all),
 #          its output in OUT/<step>.txt (and .json), a summary in OUT/summary.txt; exit
 #          status 1 when a step failed or ran out of time (after all of them ran).
 # Environment: DEVICE_BENCH_QUICK=1 shrinks every step to seconds (to try the script here,

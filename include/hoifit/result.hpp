@@ -43,7 +43,8 @@
 //                "reference", "ground": "heels" | "reference", "window": "auto" | "gt",
 //                "window_how": "..", "depth": "contact" | "reference", "rescan_at": 0.4
 //                (the motion rescan's fraction of the iterations; 0: off), "focal_px": ..,
-//                "hoifit_version": "0.1.0"}
+//                "hoifit_version": "0.1.0", "backend": "cpu" | "vulkan", "device": ".."
+//                (the last two written by hoifit fit/batch, as the top-level keys)}
 #pragma once
 #include <array>
 #include <cstdint>

@@ -49,7 +49,8 @@ const char* kRasterHelp =
 Forward + backward (energies and vertex gradients) of a closed 2520-triangle mesh covering
 about 35% of a 256x256 mask, B items per call. Prints frame evaluations per second and
 pixel-face pairs per second (pairs within the faces' blur-expanded boxes, counted forward;
-the JSON also gives how many of them lie within the blur radius).
+the JSON also gives how many of them lie within the blur radius). --backend defaults to
+both.
 )";
 
 std::string cpu_name() {
