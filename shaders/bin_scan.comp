@@ -3,7 +3,10 @@
 // Binning, stage 2 of 3, per item: each tile's count (the sum over segments) and offset
 // (a prefix sum over tiles in row-major order); the segments' counts become their write
 // cursors (tile offset + the counts of the lower segments). The item's total and its
-// largest tile go back to the host: a total above bin_capacity means grow and redo.
+// largest tile go back to the host: a total above bin_capacity means grow and redo. Such an
+// item's tiles are then left empty (count and offset 0): bin_fill writes none of its bins,
+// and the stages after it must not read them (unwritten entries would index faces out of
+// range: undefined on a GPU without robust buffer access, where lavapipe clamps).
 #include "raster_shader_common.glsl"
 layout(local_size_x = 256) in;
 
@@ -49,6 +52,12 @@ void main() {
     }
     running += sums[255];
     barrier();
+  }
+  if (running > P.bin_capacity) {  // uniform: every lane has the same total
+    for (uint t = lane; t < tiles; t += 256u) {  // the tiles this lane wrote above
+      tile_info[2u * (item * tiles + t)] = 0u;
+      tile_info[2u * (item * tiles + t) + 1u] = 0u;
+    }
   }
   largest[lane] = max_count;
   barrier();

@@ -29,6 +29,7 @@ void main() {
         if (tile_result[2u * at + 1u] == 0.0) continue;  // no active pixel: all zero
         uint lo = item * P.bin_capacity + tile_info[2u * at + 1u];
         uint hi = lo + tile_info[2u * at];
+        if (lo == hi) continue;  // an overflowed item's emptied tile (bin_scan)
         while (lo < hi) {  // first entry >= f
           uint mid = (lo + hi) / 2u;
           if (bins[mid] < f) lo = mid + 1u; else hi = mid;

@@ -81,11 +81,17 @@ uint listed(uint i) { return s_list[32u * gl_SubgroupID + i]; }
 // block: listed(i) for i < the returned count (uniform in the subgroup). With zero_parts,
 // also clears this subgroup's backward partial sums of the faces left out (the reduction
 // below reads every subgroup's partial of every face).
+// The lanes step by the subgroup's active lanes in rank order (g_lanes, g_rank), not by
+// gl_SubgroupSize and gl_SubgroupInvocationID: a subgroup may be partly filled (Intel's
+// drivers report 32 lanes and may run 8 or 16), and a lane past the active ones would leave
+// its faces out.
+uint g_lanes, g_rank;
+
 uint list_faces(uint n, ivec4 block, bool zero_parts) {
   uint base = 32u * gl_SubgroupID;
   uint m = 0u;
-  for (uint first = 0u; first < n; first += gl_SubgroupSize) {
-    uint j = first + gl_SubgroupInvocationID;
+  for (uint first = 0u; first < n; first += g_lanes) {
+    uint j = first + g_rank;
     bool keep = j < n && !misses(s_rect[j], block);
     uint at = m + subgroupExclusiveAdd(keep ? 1u : 0u);
     if (keep) s_list[base + at] = j;
@@ -101,11 +107,13 @@ uint list_faces(uint n, ivec4 block, bool zero_parts) {
 void main() {
   uint item = gl_WorkGroupID.z;
   uint lane = gl_LocalInvocationID.x;
+  g_lanes = subgroupAdd(1u);
+  g_rank = subgroupExclusiveAdd(1u);
   uint tile = gl_WorkGroupID.y * P.tiles_x + gl_WorkGroupID.x;
   uint info = 2u * (item * tile_count_total() + tile);
   uint count = tile_info[info];
   uint offset = tile_info[info + 1u];
-  if (offset + count > P.bin_capacity) count = 0u;  // overflow: the host redoes the batch
+  if (offset + count > P.bin_capacity) count = 0u;  // never (bin_scan empties overflows)
   uint bin_base = item * P.bin_capacity + offset;
   ItemDesc it = items[item];
 

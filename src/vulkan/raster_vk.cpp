@@ -653,7 +653,6 @@ class VulkanRasterizer final : public Rasterizer {
   }
 
   std::shared_ptr<vk::Context> ctx_;
-  std::unique_ptr<vk::Recorder> rec_;
   std::shared_ptr<const RasterScene> scene_;
   uint32_t face_stride_ = 1;
   uint32_t vertex_stride_ = 1;
@@ -671,6 +670,9 @@ class VulkanRasterizer final : public Rasterizer {
   Buffer seg_counts_, bin_status_, grad_out_, energy_, silhouette_, hard_out_;
   // Posed path: maps (upload), posed vertices and their gradients (device), sums (readback).
   Buffer maps_, posed_, posed_grad_, part_sums_;
+  // Declared after the buffers, so destroyed before them: its destructor waits for work
+  // still pending (after a fence timeout) before the buffers that work uses are freed.
+  std::unique_ptr<vk::Recorder> rec_;
 };
 
 }  // namespace
