@@ -6,12 +6,7 @@
 //
 // Interaction frames (the window the human-object terms use):
 //   gt    the reference's rule on jointstate.txt (gt_interaction_frames);
-//   auto  inferred from the masks and palms (infer_interaction_frames): the run of frames
-//         whose mask differs from both the object's state before it and its state after it
-//         (majority masks, at a cost per frame inside of about the video's noise level),
-//         widened by one frame at each end as the reference's rule counts both frames of a
-//         change, its ends trimmed to frames with a palm near the mask. From the video's own
-//         masks, whatever --mask-size.
+//   auto  inferred from the masks and palms (window.hpp: infer_interaction_frames).
 // Initialisation:
 //   reference  identity rotation, (0, 0, 250) cm, motion 0, s = ratio = extent * size guess
 //              (laptop 5, fridge 100, the reference's small fridge 10797: 20, else 50);
@@ -40,6 +35,7 @@
 
 #include "hoifit/energy.hpp"
 #include "hoifit/result.hpp"
+#include "hoifit/window.hpp"
 
 namespace hoifit {
 
@@ -143,13 +139,6 @@ struct SearchOptions {
   uint32_t inject_failure_iteration = 0;
 };
 
-// The inferred interaction window (see above), and a description of how it was found.
-struct InferredWindow {
-  std::vector<uint32_t> frames;
-  std::string how;
-};
-InferredWindow infer_interaction_frames(const Video& video);
-
 // Raised (as Error Internal with this message prefix) when SearchOptions::stop was set.
 inline constexpr const char* kInterrupted = "interrupted";
 
@@ -160,11 +149,6 @@ inline constexpr const char* kInterrupted = "interrupted";
 FitResult fit_video(const Video& video,
                     const std::vector<std::shared_ptr<const ArticulatedModel>>& models,
                     Rasterizer& rasterizer, const SearchOptions& options);
-
-// The masks reduced to `size` (a divisor of the mask size) by majority over blocks (a block
-// pixel is 1 when at least half its pixels are). Error (BadInput) if size does not divide.
-std::vector<std::vector<float>> reduce_masks(const std::vector<std::vector<float>>& masks,
-                                             uint32_t mask_size, uint32_t size);
 
 // The reference's initial size guess for a model (cm per unit extent).
 double reference_size_guess(std::string_view category, std::string_view cad_id);
