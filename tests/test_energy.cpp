@@ -40,7 +40,7 @@ struct Fixture {
     pr.mask_size = 32;
     pr.mask_K = {30, 30, 16, 16};  // 640 / 32 = 20
     pr.normalize = 1.0 / 500.0;
-    pr.center_pad = 139;
+    pr.center_pad_y = 139;
     for (uint32_t t = 0; t < T; ++t) {
       std::vector<float> mask(32 * 32, 0.0f);
       for (int y = 8; y < 26; ++y)
@@ -296,6 +296,38 @@ TEST(EnergyTerms, MaskBoxCentreAsTheReference) {
   EXPECT_DOUBLE_EQ((*c)[0], 8.0);   // x 4, w 8 -> int(4 + 4)
   EXPECT_DOUBLE_EQ((*c)[1], 12.0);  // y 8, h 8
   EXPECT_FALSE(masks_box_center({std::vector<float>(16, 0.0f)}, 4, 16));
+}
+
+// The reference's padding offset goes to the padded axis, as the reference adds it: y when
+// W > H, else x, so that a video and its transpose have transposed centre terms (the
+// masks' box centre is in padded pixels, and the vertices' mean is not).
+TEST(EnergyTerms, CentrePaddingIsOnThePaddedAxis) {
+  auto problem = [](int width, int height, bool transpose) {
+    Video video;
+    video.width = width, video.height = height, video.mask_size = 8;
+    std::vector<float> mask(64, 0.0f);
+    for (int y = 1; y < 3; ++y)
+      for (int x = 4; x < 7; ++x) mask[transpose ? x * 8 + y : y * 8 + x] = 1.0f;
+    video.masks = {mask};
+    video.frames.resize(1);
+    HumanTrack human;
+    human.translation_cm = human.facing = human.ground = {std::nullopt};
+    human.palm_cm = {std::vector<std::optional<Vec3d>>{std::nullopt},
+                     std::vector<std::optional<Vec3d>>{std::nullopt}};
+    human.fit_error = {0.0};
+    return make_video_problem(video, 1000, 1000, {}, Weights{}, 10, human);
+  };
+  const FitProblem landscape = problem(1280, 720, false), portrait = problem(720, 1280, true);
+  EXPECT_EQ(landscape.center_pad_x, 0.0);
+  EXPECT_EQ(landscape.center_pad_y, 279.0);  // (1280 - 720) / 2 - 1
+  EXPECT_EQ(portrait.center_pad_x, 279.0);
+  EXPECT_EQ(portrait.center_pad_y, 0.0);
+  ASSERT_TRUE(landscape.mask_center && portrait.mask_center);
+  EXPECT_EQ((*landscape.mask_center)[0], (*portrait.mask_center)[1]);
+  EXPECT_EQ((*landscape.mask_center)[1], (*portrait.mask_center)[0]);
+  const FitProblem square = problem(720, 720, false);
+  EXPECT_EQ(square.center_pad_x, -1.0);  // the reference's new_s for equal sides, on x
+  EXPECT_EQ(square.center_pad_y, 0.0);
 }
 
 // ---------------------------------------------------------------------------------------

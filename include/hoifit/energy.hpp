@@ -14,11 +14,17 @@
 // pixels, I the interaction frames, H the frames with a person, T the frame count:
 //   mask     w E_m over all frames and pixels (the renderer, raster.hpp)
 //   facing   w [mean_{I∩H} (1 - cos(f_t, R e_z)) + mean_H (1 - cos(g_t, R (0,-1,0)))]
+//            for every category. The reference's code takes a laptop's two directions from
+//            fixed vertex indices of its two PartNet laptops (10213, 9968: base centre minus
+//            a front vertex, a top vertex minus the base centre), which no other model has;
+//            hoifit uses the model frame's axes, the same directions where a laptop's frame
+//            is aligned with its base (the synthetic laptops'; not checked on PartNet's)
 //   contact  w n mean_{t ∈ I∩H, k} (R_c P_t + 5 tc - Q_t)_k^2   P_t the posed contact vertex,
 //            Q_t the palm (cm)
 //   center   w n ((y* - ybar)^2 + (x* - xbar)^2), the mean projection of all vertices of all
-//            frames (full-resolution pixels; ybar shifted by the reference's padding offset
-//            (max(W,H) - min(W,H)) / 2 - 1) against the mean box centre of the non-empty
+//            frames (full-resolution pixels; the padded axis's mean, ybar when W > H, else
+//            xbar, shifted by the reference's padding offset (max(W,H) - min(W,H)) / 2 - 1:
+//            FitProblem::center_pad_x/y) against the mean box centre of the non-empty
 //            masks; only while iteration <= iterations / 2
 //   range    w mean_t (ReLU(lower - th_t) + ReLU(th_t - upper)), limits as motion.json
 //            stores them (radians; prismatic: model units, compared with the raw th as the
@@ -31,7 +37,8 @@
 //            touches the object, their depths agree
 //   pitch    w ReLU(-alpha - 0.2)^2, roll: w ReLU(|gamma| - 0.2)^2, (alpha, beta, gamma) the
 //            XYZ Euler angles of R; neither for laptops
-//   smooth   w mean_{t ∈ [0, T-2] \ I} (th_t - th_{t+1})^2
+//   smooth   w mean_{t ∈ [0, T-2], not both t, t+1 ∈ I} (th_t - th_{t+1})^2 (the steps
+//            into and out of the window count; FitProblem::smooth_step)
 //   size     w mean_k ReLU(m_k - 0.1)^2; only while iteration > iterations / 2
 // A mean over an empty set is 0 (the reference would give NaN). The human fit is solved
 // before (human.hpp) and is not part of a combination's energy.
@@ -101,7 +108,11 @@ struct FitProblem {
   std::vector<std::vector<float>> masks;  // per frame, mask_size^2 values in {0, 1}
   std::array<float, 4> mask_K{};  // fx, fy, cx, cy at mask resolution (square-padded)
   double normalize = 1.0;         // 1 / (0.5 (W + H))
-  double center_pad = 0;          // the reference's new_s
+  // The reference's new_s = (max(W, H) - min(W, H)) / 2 - 1, added to the projected
+  // vertices' mean on the padded axis as the reference does (y when W > H, else x: a
+  // portrait or square frame's): the centre term compares it with the masks' box centre in
+  // padded pixels.
+  double center_pad_x = 0, center_pad_y = 0;
   std::optional<std::array<double, 2>> mask_center;  // x*, y* (padded full resolution)
   std::vector<uint32_t> interaction;  // I
   std::vector<bool> in_interaction;   // per frame

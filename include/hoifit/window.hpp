@@ -4,12 +4,14 @@
 //
 // The window is the run of frames whose mask differs from both the object's state before
 // it and its state after it: a two-change-point split of the frames into before / inside /
-// after, each state's mask the majority of its frames' masks (reduced to at most 32 px
-// first, which removes most single-pixel boundary noise of estimated masks), minimising the
-// frames' distances to their state's mask (|A xor B| / |A or B|) plus a cost per frame
-// inside of about the noise of a still frame. It is widened by one frame at each end, as
+// after, each state's mask the majority of its frames' masks (the masks reduced by up to
+// 4x first, not below 32 px: D3D-HOI's 256 px masks at 64; this removes most single-pixel
+// boundary noise of estimated masks), minimising the frames' distances to their state's
+// mask (|A xor B| / |A or B|) plus a cost per frame inside of about the noise of a still
+// frame. It is widened by one frame at each end, as
 // the reference's rule on jointstate.txt counts both frames of every change, and its ends
-// are trimmed to frames with a palm within 5 % of the mask size of a mask pixel. From the
+// are trimmed to frames with a palm within 5 % of the mask size of a mask pixel (down to
+// one frame: a video where no palm comes near keeps one frame of its window). From the
 // video's own masks, whatever --mask-size.
 #include <cstdint>
 #include <string>

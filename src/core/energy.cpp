@@ -6,8 +6,9 @@
 #include <cmath>
 #include <numeric>
 #include <optional>
-#include <utility>
 #include <set>
+#include <string>
+#include <utility>
 
 #include "cpu/thread_pool.hpp"
 #include "hoifit/error.hpp"
@@ -132,7 +133,8 @@ FitProblem make_video_problem(const Video& video, double fx, double fy,
   problem.mask_K = {float(fx / factor), float(fy / factor), float(0.5 * side / factor),
                     float(0.5 * side / factor)};
   problem.normalize = 1.0 / (0.5 * (video.width + video.height));
-  problem.center_pad = double(int((side - std::min(video.width, video.height)) / 2) - 1);
+  const double new_s = double(int((side - std::min(video.width, video.height)) / 2) - 1);
+  (video.width > video.height ? problem.center_pad_y : problem.center_pad_x) = new_s;
   problem.mask_center = masks_box_center(video.masks, problem.mask_size, side);
   problem.interaction = interaction;
   problem.in_interaction.assign(problem.frames, false);
@@ -141,6 +143,13 @@ FitProblem make_video_problem(const Video& video, double fx, double fy,
     problem.in_interaction[t] = true;
   }
   problem.human = human ? std::move(*human) : fit_human(video, fx, fy);
+  const HumanTrack& h = problem.human;
+  for (std::size_t n : {h.translation_cm.size(), h.palm_cm[0].size(), h.palm_cm[1].size(),
+                        h.facing.size(), h.ground.size(), h.fit_error.size()}) {
+    if (n != problem.frames)
+      throw internal_error("make_video_problem: the human track has " + std::to_string(n) +
+                           " entries for " + std::to_string(problem.frames) + " frames");
+  }
   problem.laptop = video.category == "laptop";
   problem.weights = weights;
   problem.iterations = iterations;
@@ -326,8 +335,8 @@ TermValues BatchEnergy::rest_terms(const Combination& combo, const std::vector<d
   if (center_grad != nullptr) *center_grad = {0.0, 0.0};
   if (pr.mask_center) {
     const double count = double(T) * double(model.vertices.size());
-    const double xbar = sums[0] / count;
-    const double ybar = sums[1] / count + pr.center_pad;
+    const double xbar = sums[0] / count + pr.center_pad_x;
+    const double ybar = sums[1] / count + pr.center_pad_y;
     const double ex = (*pr.mask_center)[0] - xbar, ey = (*pr.mask_center)[1] - ybar;
     out.center = w.center * pr.normalize * (ex * ex + ey * ey);
     if (center_on && center_grad != nullptr) {
@@ -461,6 +470,11 @@ std::vector<BatchEnergy::Evaluation> BatchEnergy::evaluate(
   const FitProblem& pr = problem_;
   const std::size_t C = combos.size();
   if (params.size() != C) throw internal_error("BatchEnergy::evaluate: params/combos mismatch");
+  for (const std::vector<double>* p : params) {
+    if (p == nullptr || p->size() != ParamLayout::size(pr.frames))
+      throw internal_error("BatchEnergy::evaluate: a parameter vector is not ParamLayout::size(" +
+                           std::to_string(pr.frames) + ") long");
+  }
   // Raw -> resolved motion (FitProblem::motion_steps); the gradient is chained back below.
   const auto span = step_span(pr);
   std::vector<std::vector<double>> resolved_storage;

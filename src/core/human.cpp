@@ -133,8 +133,11 @@ struct FrameFit {
       const Vec3d candidate{x[0] + step[0], x[1] + step[1], x[2] + step[2]};
       const double candidate_energy = sum_squares(candidate);
       if (candidate_energy < energy) {
+        // From an infinite energy (a vertex behind the camera) any finite step is progress,
+        // not convergence.
         const bool converged =
-            energy - candidate_energy <= 1e-14 * energy || std::sqrt(dot3(step, step)) < 1e-10;
+            std::isfinite(energy) &&
+            (energy - candidate_energy <= 1e-14 * energy || std::sqrt(dot3(step, step)) < 1e-10);
         x = candidate;
         energy = candidate_energy;
         lambda = std::max(lambda * 0.3, 1e-9);

@@ -73,8 +73,9 @@ InferredWindow infer_interaction_frames(const Video& video) {
     out.how = "fewer than two frames: no interaction window";
     return out;
   }
-  // The masks reduced 4x by majority (down to 32 pixels): removes most single-pixel boundary
-  // noise of estimated masks while a moving part still changes many reduced pixels.
+  // The masks reduced by majority, by up to 4x and not below 32 pixels: removes most
+  // single-pixel boundary noise of estimated masks while a moving part still changes many
+  // reduced pixels.
   uint32_t reduced_size = uint32_t(size);
   while (reduced_size % 2 == 0 && reduced_size > 32 && uint32_t(size) / reduced_size < 4) {
     reduced_size /= 2;
