@@ -384,6 +384,7 @@ class EvalFolder : public ::testing::Test {
                ok(matching_result("b108-0002", "storage_prismatic", p)));
 
     fs::create_directories(data_ / "cad");                     // not a category
+    fs::create_directories(data_ / "dishwasher" / ".ipynb_checkpoints");  // hidden: no video
     put_result(out_ / "b009-0001" / "result.json", ok(good));  // no such video
     fs::create_directories(out_ / "pictures");                 // no result.json
   }

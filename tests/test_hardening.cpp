@@ -373,6 +373,43 @@ TEST(HardeningOutput, FitAndBatchWriteNothingOutsideOut) {
   EXPECT_TRUE(snapshot(data.root) == before) << "the inputs under " << data.root << " changed";
 }
 
+// A video whose output folder cannot be made fails before its fit, named, and the batch
+// goes on to its summary; --resume refits a result.json that is another video's.
+bool contains_all(const std::string& text, const Strings& parts) {
+  return std::all_of(parts.begin(), parts.end(),
+                     [&](const std::string& p) { return text.find(p) != std::string::npos; });
+}
+
+TEST(HardeningOutput, BatchReportsAnUnwritableVideoAndResumeChecksTheVideo) {
+  TempDir dir;
+  const TinyData data(dir.path() / "data");
+  const std::string video = data.video.filename().string();
+  const fs::path out = dir.path() / "out";
+  fs::create_directories(out);
+  test::write_text(out / video, "a file where the video's folder would go");
+  const Strings batch =
+      concat({"batch", data.videos.string(), "--out", out.string()}, data.quick());
+  Outcome r = run(batch, dir.path());
+  EXPECT_EQ(r.exit_code, 1) << r.err;
+  EXPECT_TRUE(contains_all(r.err, {video, "FAILED", "cannot create the output folder"})) << r.err;
+  EXPECT_TRUE(contains_all(r.out, {"1 videos in this shard, 0 fitted", "1 failed"})) << r.out;
+
+  // A readable result of another video where this one's belongs: fitted again.
+  fs::remove(out / video);
+  r = run(concat(batch, {"--resume"}), dir.path());
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  FitResult other = read_result(out / video / "result.json");
+  other.video = "b004-9999";
+  write_result(out / video / "result.json", other);
+  r = run(concat(batch, {"--resume"}), dir.path());
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_TRUE(contains_all(r.out, {"1 fitted, 0 already done"})) << r.out;
+  EXPECT_EQ(read_result(out / video / "result.json").video, video);
+  r = run(concat(batch, {"--resume"}), dir.path());
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_TRUE(contains_all(r.out, {"0 fitted, 1 already done"})) << r.out;
+}
+
 TEST(HardeningPaths, SpacesAndNonAsciiNamesWork) {
   TempDir dir;
   // Data root, video folder (its category from the parent folder), CAD root and output all

@@ -474,10 +474,11 @@ TEST(VideoLoad, A147ValueJointsFileMeansNoHuman) {
   TempDir tmp;
   const fs::path dir = tmp.path() / "oven" / "b009-0001";
   write_video(dir);
-  // Frame 2: the reference's marker, 147 values in one row; frame 3: 147 values as 3 x 49.
+  // Frame 2: the reference's marker, 147 values in one row (its test: shape[0] == 147);
+  // frame 3: 147 values as 147 x 1.
   const std::vector<double> j = joints(0);
   hoifit::write_npy(dir / "joints3d" / "0002.npy", {147}, j.data());
-  hoifit::write_npy(dir / "joints3d" / "0003.npy", {3, 49}, j.data());
+  hoifit::write_npy(dir / "joints3d" / "0003.npy", {147, 1}, j.data());
   // The body files of frames without a human are not read: these would be errors.
   hoifit::write_file_atomic(dir / "smplv2d" / "0002.npy", "junk");
   hoifit::write_file_atomic(dir / "smplmesh" / "0003.obj", "junk");
@@ -487,6 +488,28 @@ TEST(VideoLoad, A147ValueJointsFileMeansNoHuman) {
   EXPECT_TRUE(v.humans[0].has_value());
   EXPECT_FALSE(v.humans[1].has_value());
   EXPECT_FALSE(v.humans[2].has_value());
+
+  // The same 147 values in another shape (3 x 49, transposed joints) are not the marker but
+  // a file of the wrong shape: an error naming it, not a silently missing person.
+  hoifit::write_npy(dir / "joints3d" / "0003.npy", {3, 49}, j.data());
+  const Video w = load_collecting(dir);
+  EXPECT_TRUE(has_problem(w, Severity::Error,
+                          {"joints3d/0003.npy", "expected shape (49, 3)", "found (3, 49)"}));
+}
+
+TEST(VideoLoad, HiddenFilesAreNotFrames) {
+  // macOS's AppleDouble files ("._name") beside every file of a copied dataset.
+  TempDir tmp;
+  const fs::path dir = tmp.path() / "oven" / "b009-0001";
+  write_video(dir);
+  const std::size_t frames = hoifit::load_video(dir).frame_count();
+  for (const char* f : {"frames/._0000.jpg", "gt_mask/._0000_object_mask.npy", "smplv2d/._0000.npy",
+                        "smplmesh/._0000.obj", "joints3d/._0000.npy"}) {
+    hoifit::write_file_atomic(dir / f, "AppleDouble");
+  }
+  const Video v = hoifit::load_video(dir);
+  EXPECT_TRUE(v.problems.empty()) << problems_text(v);
+  EXPECT_EQ(v.frame_count(), frames);
 }
 
 TEST(VideoLoad, BodyFilesMayLeaveFramesOut) {

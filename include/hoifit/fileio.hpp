@@ -45,7 +45,8 @@ bool natural_less(std::string_view a, std::string_view b);
 void require_directory(const std::filesystem::path& dir);
 
 // The regular files (symbolic links followed) directly in `dir` whose names end with
-// `suffix`, as dir / name, in natural_less order of the names. Errors: "no such directory",
+// `suffix`, hidden ones (".name") left out, as dir / name, in natural_less order of the
+// names. Errors: "no such directory",
 // "not a directory", "cannot list (...)".
 std::vector<std::filesystem::path> list_files(const std::filesystem::path& dir,
                                               std::string_view suffix);

@@ -89,7 +89,8 @@ writes OUT_DIR/<video>/result.json for each. A failed video is reported and the 
 on; the exit status is then non-zero.
   --categories LIST comma-separated categories (default: all nine)
   --shard I/N       only the videos whose index (0-based, in sorted order) modulo N is I
-  --resume          skip videos whose result.json exists and reads back
+  --resume          skip videos whose result.json exists and reads back as this video's
+                    (settings are not compared: use a new OUT_DIR for new settings)
   and every option of `hoifit fit` except --category.
 )";
 
@@ -286,6 +287,15 @@ FitResult fit_one(const std::filesystem::path& video_dir, const std::string& cat
                     ": unknown category (not a category folder, no known name prefix); give "
                     "--category");
   }
+  // The output folder first: one that cannot be made (a file of that name, a read-only or
+  // full disk) fails before the fit rather than after it.
+  const std::filesystem::path out_dir = common.out / video.name;
+  std::error_code dir_error;
+  std::filesystem::create_directories(out_dir, dir_error);
+  if (dir_error || !std::filesystem::is_directory(out_dir)) {
+    throw bad_input(out_dir.string() + ": cannot create the output folder (" +
+                    (dir_error ? dir_error.message() : std::string("not a directory")) + ")");
+  }
   SearchOptions options = common.search;
   options.weights = common.config.for_category(video.category);
   apply_weight_overrides(options.weights, common.weight_overrides);
@@ -299,8 +309,7 @@ FitResult fit_one(const std::filesystem::path& video_dir, const std::string& cat
   settings["backend"] = result.backend;
   settings["device"] = result.device;
   result.settings_json = settings.dump();
-  std::filesystem::create_directories(common.out / video.name);
-  write_result(common.out / video.name / "result.json", result);
+  write_result(out_dir / "result.json", result);
   if (common.verbosity != Verbosity::Quiet) {
     std::printf("%s: %s part %u, %s hand, contact %u, energy %.6g (%u combinations, %.1f s)\n",
                 video.name.c_str(), result.cad_id.c_str(), result.part, hand_name(result.hand),
@@ -442,9 +451,12 @@ int cmd_batch(const std::vector<std::string>& argv) {
     const std::filesystem::path result_path = common.out / dir.filename() / "result.json";
     if (args.has("resume") && std::filesystem::exists(result_path)) {
       try {
-        read_result(result_path);
-        ++skipped;
-        continue;
+        // A readable result of this video (not a copied or renamed folder's) is finished;
+        // its settings are not compared: a new OUT_DIR for new settings.
+        if (read_result(result_path).video == dir.filename().string()) {
+          ++skipped;
+          continue;
+        }
       } catch (const Error&) {
         // unreadable: fit again
       }
@@ -454,6 +466,13 @@ int cmd_batch(const std::vector<std::string>& argv) {
       ++done;
     } catch (const Error& e) {
       if (std::string(e.what()) == kInterrupted) return interrupted();
+      failures.push_back(dir.string() + ": " + e.what());
+      std::fprintf(stderr, "hoifit batch: %s: FAILED: %s\n", dir.string().c_str(), e.what());
+    } catch (const std::bad_alloc&) {
+      // One video too large for host memory: the others may fit.
+      failures.push_back(dir.string() + ": out of host memory");
+      std::fprintf(stderr, "hoifit batch: %s: FAILED: out of host memory\n", dir.string().c_str());
+    } catch (const std::exception& e) {
       failures.push_back(dir.string() + ": " + e.what());
       std::fprintf(stderr, "hoifit batch: %s: FAILED: %s\n", dir.string().c_str(), e.what());
     }

@@ -60,7 +60,8 @@ std::size_t table_index(std::string_view category) {
   return std::size_t(it - kTableCategories.begin());
 }
 
-// The sub-directories of `dir` (links followed), by name in natural order.
+// The sub-directories of `dir` (links followed), hidden ones left out, by name in natural
+// order.
 std::vector<fs::path> list_directories(const fs::path& dir) {
   require_directory(dir);
   std::vector<fs::path> out;
@@ -68,6 +69,8 @@ std::vector<fs::path> list_directories(const fs::path& dir) {
   fs::directory_iterator it(dir, ec);
   for (; !ec && it != fs::directory_iterator(); it.increment(ec)) {
     std::error_code type_ec;
+    const std::string name = it->path().filename().string();
+    if (name.empty() || name[0] == '.') continue;  // hidden (".ipynb_checkpoints"), as batch
     if (it->is_directory(type_ec)) out.push_back(it->path());
   }
   if (ec) throw bad_input(dir.string() + ": cannot list (" + ec.message() + ")");

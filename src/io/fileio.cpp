@@ -87,13 +87,15 @@ void write_all(int fd, std::string_view bytes, const std::string& name) {
   }
 }
 
-// Makes a rename in `dir` durable. EINVAL means the file system does not support syncing
-// directories, which is not an error.
+// Makes a rename in `dir` durable. EINVAL, ENOTSUP / EOPNOTSUPP and ENOSYS mean the file
+// system does not support syncing directories (some network and FUSE mounts), which is
+// not an error: the file is complete and in place.
 void sync_directory(const fs::path& dir, const std::string& name) {
   const int fd = ::open(dir.c_str(), O_RDONLY | O_DIRECTORY | O_CLOEXEC);
   if (fd < 0) throw bad_input(name + ": cannot open its directory (" + errno_text(errno) + ")");
   UniqueFd guard(fd);
-  if (::fsync(fd) != 0 && errno != EINVAL) {
+  if (::fsync(fd) != 0 && errno != EINVAL && errno != ENOTSUP && errno != EOPNOTSUPP &&
+      errno != ENOSYS) {
     throw bad_input(name + ": cannot sync its directory (" + errno_text(errno) + ")");
   }
 }
@@ -221,7 +223,9 @@ std::vector<fs::path> list_files(const fs::path& dir, std::string_view suffix) {
   fs::directory_iterator it(dir, ec);
   for (; !ec && it != fs::directory_iterator(); it.increment(ec)) {
     std::string file = it->path().filename().string();
-    if (!file.ends_with(suffix)) continue;
+    // Hidden files are not the dataset's (macOS's AppleDouble "._0001.jpg" beside every
+    // frame; the reference's glob('*.jpg') skips them too).
+    if (file.empty() || file[0] == '.' || !file.ends_with(suffix)) continue;
     std::error_code type_ec;  // a dangling symbolic link is simply not a regular file
     if (it->is_regular_file(type_ec)) names.push_back(std::move(file));
   }

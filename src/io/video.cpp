@@ -567,7 +567,10 @@ class VideoLoader {
         const NpyArray arr = read_npy(joints[t]);
         const std::size_t j = body.joint_count;
         const bool joints_shape = arr.shape.size() == 2 && arr.shape[0] == j && arr.shape[1] == 3;
-        if (!joints_shape && arr.size() == j * 3) return;  // the "no human" marker
+        // The "no human" marker, as the reference tests it: shape[0] == 3 x joints (a flat
+        // array); any other shape of that size is an error below.
+        if (!joints_shape && arr.size() == j * 3 && !arr.shape.empty() && arr.shape[0] == j * 3)
+          return;
         expect_shape(arr, {std::int64_t(j), 3}, name);
         require_finite(arr, name);
         frame_joints[t] = rows_of<3>(arr.as<float>());

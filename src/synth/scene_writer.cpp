@@ -222,7 +222,7 @@ void write_synth_video(const fs::path& dir, const ArticulatedModel& model,
     for (const auto& j : reference.joints) joints.insert(joints.end(), j.begin(), j.end());
     if (scene.detected.at(t))
       write_npy(dir / "joints3d" / (stem + ".npy"), {spin::kJointCount, 3}, joints.data());
-    else  // the reader's "no human this frame": 147 values in another shape
+    else  // the reader's "no human this frame": 147 values in one row (shape[0] == 147)
       write_npy(dir / "joints3d" / (stem + ".npy"), {joints.size()}, joints.data());
 
     // The frame: nearest face per pixel, flat colour per part, Lambert shading from the
