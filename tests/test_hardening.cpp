@@ -408,6 +408,15 @@ TEST(HardeningOutput, BatchReportsAnUnwritableVideoAndResumeChecksTheVideo) {
   r = run(concat(batch, {"--resume"}), dir.path());
   ASSERT_EQ(r.exit_code, 0) << r.err;
   EXPECT_TRUE(contains_all(r.out, {"0 fitted, 1 already done"})) << r.out;
+
+  // A fit that fails after its output folder was made (no such model) leaves no folder.
+  Strings no_model =
+      concat({"fit", data.video.string(), "--out", (dir.path() / "o2").string()}, data.quick());
+  no_model[std::find(no_model.begin(), no_model.end(), data.model) - no_model.begin()] = "99999";
+  r = run(no_model, dir.path());
+  EXPECT_EQ(r.exit_code, 2) << r.err;
+  EXPECT_TRUE(contains_all(r.err, {"no CAD model '99999'"})) << r.err;
+  EXPECT_FALSE(fs::exists(dir.path() / "o2"));
 }
 
 TEST(HardeningPaths, SpacesAndNonAsciiNamesWork) {

@@ -288,14 +288,29 @@ FitResult fit_one(const std::filesystem::path& video_dir, const std::string& cat
                     "--category");
   }
   // The output folder first: one that cannot be made (a file of that name, a read-only or
-  // full disk) fails before the fit rather than after it.
+  // full disk) fails before the fit rather than after it. The folders it made are removed
+  // again when the fit fails (nothing is left behind, as before).
   const std::filesystem::path out_dir = common.out / video.name;
+  std::vector<std::filesystem::path> made;
+  for (const std::filesystem::path& p : {common.out, out_dir}) {
+    std::error_code ec;
+    if (!std::filesystem::exists(p, ec)) made.push_back(p);
+  }
   std::error_code dir_error;
   std::filesystem::create_directories(out_dir, dir_error);
   if (dir_error || !std::filesystem::is_directory(out_dir)) {
     throw bad_input(out_dir.string() + ": cannot create the output folder (" +
                     (dir_error ? dir_error.message() : std::string("not a directory")) + ")");
   }
+  struct RemoveUnlessKept {
+    std::vector<std::filesystem::path> paths;
+    bool keep = false;
+    ~RemoveUnlessKept() {
+      if (keep) return;
+      std::error_code ec;  // std::filesystem::remove removes only empty folders
+      for (auto it = paths.rbegin(); it != paths.rend(); ++it) std::filesystem::remove(*it, ec);
+    }
+  } cleanup{made};
   SearchOptions options = common.search;
   options.weights = common.config.for_category(video.category);
   apply_weight_overrides(options.weights, common.weight_overrides);
@@ -310,6 +325,7 @@ FitResult fit_one(const std::filesystem::path& video_dir, const std::string& cat
   settings["device"] = result.device;
   result.settings_json = settings.dump();
   write_result(out_dir / "result.json", result);
+  cleanup.keep = true;
   if (common.verbosity != Verbosity::Quiet) {
     std::printf("%s: %s part %u, %s hand, contact %u, energy %.6g (%u combinations, %.1f s)\n",
                 video.name.c_str(), result.cad_id.c_str(), result.part, hand_name(result.hand),
