@@ -22,7 +22,13 @@
 // A video fails, and is counted and listed as a failure rather than skipped, when its
 // result.json is missing or unreadable, when its ground truth is missing or malformed, or
 // when result and ground truth cannot be compared (another video or category, a frame count
-// or motion unit that differs, a non-finite value, a rotation that is not one).
+// or motion unit that differs, a non-finite value, a rotation that is not one). A motion
+// unit differs when the fit chose a part of the other joint type than its category's (a
+// model's drawer for a storage_revolute video): its motion cannot be compared, and the
+// video counts as wrong even if its model is the true one (the reference's evaluate.py
+// takes the unit from the CAD id and would compare degrees with centimetres). The search
+// does not restrict the parts by type (the reference's does not either); the synthetic
+// models never mix the two types.
 #pragma once
 #include <array>
 #include <cstddef>

@@ -15,7 +15,7 @@
 //                   V = R Psi(s ⊙ F v) + x; comparable with R_gt = Rx(pitch) Ry(yaw) Rz(roll)
 //              "euler_xyz_rad": [pitch, yaw, roll]   R = Rx(pitch) Ry(yaw) Rz(roll),
 //              "translation_cm": [x, y, z]           the CAD origin in the camera frame,
-//              "dimensions_cm": [dx, dy, dz]         s ⊙ (extent of the unposed CAD model),
+//              "dimensions_cm": [dx, dy, dz]         |s ⊙ (extent of the unposed CAD model)|,
 //              "scale": [sx, sy, sz]                 s, model units -> cm},
 //   "part_motion": [theta_0, ..., theta_{T-1}],   degrees (revolute) or cm (prismatic)
 //   "motion_unit": "deg" | "cm",

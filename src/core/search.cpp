@@ -718,7 +718,9 @@ FitResult fit_video(const Video& input_video, const Models& all_models, Rasteriz
   for (int k = 0; k < 3; ++k) {
     result.translation_cm[k] = 100.0 * p[P::kX + k];
     result.scale[k] = p[P::kScale + k] * combo.ratio[k];
-    result.dimensions_cm[k] = result.scale[k] * double(box.max[k] - box.min[k]);
+    // A size is positive even where a scale multiplier crossed zero (a mirrored box fits
+    // the same silhouette), as the reference's max - min of the scaled vertices is.
+    result.dimensions_cm[k] = std::abs(result.scale[k] * double(box.max[k] - box.min[k]));
   }
   const bool prismatic = model.joints[combo.part].type == JointType::Prismatic;
   result.motion_unit = prismatic ? "cm" : "deg";
