@@ -19,17 +19,23 @@
 # temporary folder, removed at the end).
 # Environment: HOIFIT_BIN (default build/hoifit; built by scripts/setup.sh when missing).
 set -euo pipefail
+caller_dir=$PWD
 cd "$(dirname "$0")/.."
 
 frames=200 combinations=128 iters=2 limit_mb=4096 mask_size="" work=""
 while [ $# -gt 0 ]; do
+  if [[ "$1" != -h && "$1" != --help && $# -lt 2 ]]; then
+    echo "check-memory: $1 needs a value (see --help)" >&2
+    exit 2
+  fi
   case "$1" in
     --frames) frames=$2; shift 2 ;;
     --combinations) combinations=$2; shift 2 ;;
     --iters) iters=$2; shift 2 ;;
     --limit-mb) limit_mb=$2; shift 2 ;;
     --mask-size) mask_size=$2; shift 2 ;;
-    --work) work=$2; shift 2 ;;
+    --work) work=${2:?--work needs a folder}; shift 2
+      [[ "$work" = /* ]] || work=$caller_dir/$work ;;  # relative to where it was called
     -h|--help) sed -n '2,/^set -euo/p' "$0" | sed '$d; s/^# \{0,1\}//'; exit 0 ;;
     *) echo "check-memory: unknown argument '$1' (see --help)" >&2; exit 2 ;;
   esac
@@ -82,6 +88,12 @@ field() { sed -n "/\"timing\": {/,/}/s/.*\"$1\": *\([0-9.eE+-]*\).*/\1/p" "$resu
 found_combinations=$(field combinations)
 found_frames=$(field frames)
 peak_mb=$(field peak_rss_mb)
+for value in "$found_combinations" "$found_frames" "$peak_mb"; do
+  [[ "$value" =~ ^[0-9]+([.][0-9]+)?([eE][-+]?[0-9]+)?$ ]] || {
+    echo "check-memory: FAIL: cannot read timing.combinations, frames and peak_rss_mb from $result" >&2
+    exit 1
+  }
+done
 failed=0
 echo "check-memory: $found_combinations combinations x $found_frames frames, $iters iterations, $seconds s"
 if [ "$found_combinations" -lt "$combinations" ] || [ "$found_frames" -ne "$frames" ]; then

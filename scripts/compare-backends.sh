@@ -95,21 +95,26 @@ echo
 echo "| video | cpu winner (model/part/hand/vertex) | vulkan winner | | energy rel. diff | rotation deg | translation cm | dimensions cm | motion |"
 echo "|---|---|---|---|---|---|---|---|---|"
 same=0 different=0 missing=0
-for result in "$out"/cpu/*/result.json; do
-  [ -e "$result" ] || continue
-  name=$(basename "$(dirname "$result")")
-  other=$out/vulkan/$name/result.json
-  if [ ! -e "$other" ]; then
-    echo "| $name | (fitted) | (no result) | | | | | | |"
+# Every video of the set: one whose fit failed on either backend counts as missing.
+for video in "$data"/videos/*/*/; do
+  [ -d "$video" ] || continue
+  name=$(basename "$video")
+  result=$out/cpu/$name/result.json other=$out/vulkan/$name/result.json
+  if [ ! -e "$result" ] || [ ! -e "$other" ]; then
+    cpu_state="(fitted)" vulkan_state="(fitted)"
+    [ -e "$result" ] || cpu_state="(no result)"
+    [ -e "$other" ] || vulkan_state="(no result)"
+    echo "| $name | $cpu_state | $vulkan_state | | | | | | |"
     missing=$((missing + 1))
     continue
   fi
   line=$(jq -s -r "$compare" "$result" "$other" |
-    awk -F'\t' '{printf "| %s | %s | %s | %s | %.2g | %.3g | %.3g | %.3g | %.3g %s |", $1, $2, $3, $4, $5, $6, $7, $8, $9, $10}')
+    awk -F'\t' '{printf "| %s | %s | %s | %s | %.2g | %.3g | %.3g | %.3g | %.3g %s |", $1, $2, $3, $4, $5, $6, $7, $8, $9, $10}') ||
+    line="| $name | (jq could not compare the two results) | | DIFFERENT | | | | | |"
   echo "$line"
   case "$line" in *DIFFERENT*) different=$((different + 1)) ;; *) same=$((same + 1)) ;; esac
 done
 echo
-echo "same winner: $same, different: $different, without a Vulkan result: $missing"
+echo "same winner: $same, different: $different, without a result on either backend: $missing"
 echo "device: $(jq -r .device "$(ls "$out"/vulkan/*/result.json | head -1)" 2>/dev/null || echo '?')"
 [ "$different" -eq 0 ] && [ "$missing" -eq 0 ]

@@ -13,6 +13,11 @@ set -euo pipefail
 here=$(cd "$(dirname "$0")" && pwd)
 HOIFIT=${HOIFIT:-$here/../build/hoifit}
 category=${1:-storage_prismatic}
+case "$category" in
+  -h|--help) sed -n '2,/^set -euo/p' "$0" | sed '$d; s/^# \{0,1\}//'; exit 0 ;;
+  refrigerator|laptop|storage_prismatic) ;;  # the demo's default categories
+  *) echo "demo-picture: '$category' is not one of the demo's categories (refrigerator, laptop, storage_prismatic)" >&2; exit 2 ;;
+esac
 out=${DEMO_OUT:-}
 [ -x "$HOIFIT" ] || { echo "demo-picture: no $HOIFIT (run scripts/setup.sh, or set HOIFIT)" >&2; exit 2; }
 if [ -z "$out" ]; then
@@ -21,7 +26,7 @@ if [ -z "$out" ]; then
 fi
 
 "$HOIFIT" demo --out "$out"
-video=$(ls "$out/data/videos/$category" 2>/dev/null | head -1)
+video=$(ls "$out/data/videos/$category" 2>/dev/null | head -1 || true)
 sheet=$out/pictures/$video/contact_sheet.png
 [ -n "$video" ] && [ -f "$sheet" ] || { echo "demo-picture: the demo wrote no $category contact sheet" >&2; exit 1; }
 cp "$sheet" "$here/demo-picture.png.tmp"

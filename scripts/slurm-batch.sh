@@ -73,6 +73,17 @@ if [ -z "${SHARDS:-}" ] && [ "${SLURM_ARRAY_TASK_STEP:-1}" != 1 ]; then
   echo "slurm-batch: the array must have step 1, or set SHARDS" >&2
   exit 2
 fi
+# A list with gaps (--array=0-5,10) has 7 tasks numbered up to 10: shard 6 would never run.
+if [ -z "${SHARDS:-}" ] && [ -n "${SLURM_ARRAY_TASK_MAX:-}" ] &&
+   [ "$SLURM_ARRAY_TASK_MAX" != "$((shards - 1))" ]; then
+  echo "slurm-batch: the array must be 0-$((shards - 1)) without gaps (its largest task is" \
+       "$SLURM_ARRAY_TASK_MAX), or set SHARDS" >&2
+  exit 2
+fi
+if ! [[ "$shards" =~ ^[1-9][0-9]*$ ]]; then
+  echo "slurm-batch: the shard count '$shards' is not a positive integer" >&2
+  exit 2
+fi
 if [ "$shard" -ge "$shards" ]; then
   echo "slurm-batch: task $shard is not below the shard count $shards" >&2
   exit 2
