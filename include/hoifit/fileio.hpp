@@ -40,6 +40,10 @@ std::string quote_excerpt(std::string_view text, std::size_t max_chars = 32);
 // ("f01", "f1") fall back to plain byte order, so the order is total.
 bool natural_less(std::string_view a, std::string_view b);
 
+// A hidden name (".name", e.g. macOS's "._0001.jpg" or ".ipynb_checkpoints") or an empty
+// one: never a dataset's file or folder (the reference's globs skip them too).
+inline bool hidden_name(std::string_view name) { return name.empty() || name[0] == '.'; }
+
 // Throws bad_input "<dir>: no such directory" / "cannot list (...)" / "not a directory"
 // unless dir is a directory that can be listed.
 void require_directory(const std::filesystem::path& dir);

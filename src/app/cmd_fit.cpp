@@ -446,7 +446,7 @@ int cmd_batch(const std::vector<std::string>& argv) {
     if (!std::filesystem::is_directory(dir)) continue;
     std::vector<std::string> names;
     for (const auto& entry : std::filesystem::directory_iterator(dir)) {
-      if (entry.is_directory() && entry.path().filename().string()[0] != '.') {
+      if (entry.is_directory() && !hidden_name(entry.path().filename().string())) {
         names.push_back(entry.path().filename().string());
       }
     }

@@ -70,7 +70,7 @@ std::vector<fs::path> list_directories(const fs::path& dir) {
   for (; !ec && it != fs::directory_iterator(); it.increment(ec)) {
     std::error_code type_ec;
     const std::string name = it->path().filename().string();
-    if (name.empty() || name[0] == '.') continue;  // hidden (".ipynb_checkpoints"), as batch
+    if (hidden_name(name)) continue;  // as batch
     if (it->is_directory(type_ec)) out.push_back(it->path());
   }
   if (ec) throw bad_input(dir.string() + ": cannot list (" + ec.message() + ")");

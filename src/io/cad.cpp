@@ -151,7 +151,7 @@ struct PartFile {
 };
 
 bool is_plain_name(const std::string& name) {
-  return !name.empty() && name[0] != '.' && name.find('/') == std::string::npos;
+  return !hidden_name(name) && name.find('/') == std::string::npos;
 }
 
 std::string errno_text(int err) { return std::strerror(err); }

@@ -223,9 +223,7 @@ std::vector<fs::path> list_files(const fs::path& dir, std::string_view suffix) {
   fs::directory_iterator it(dir, ec);
   for (; !ec && it != fs::directory_iterator(); it.increment(ec)) {
     std::string file = it->path().filename().string();
-    // Hidden files are not the dataset's (macOS's AppleDouble "._0001.jpg" beside every
-    // frame; the reference's glob('*.jpg') skips them too).
-    if (file.empty() || file[0] == '.' || !file.ends_with(suffix)) continue;
+    if (hidden_name(file) || !file.ends_with(suffix)) continue;
     std::error_code type_ec;  // a dangling symbolic link is simply not a regular file
     if (it->is_regular_file(type_ec)) names.push_back(std::move(file));
   }
