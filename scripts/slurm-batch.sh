@@ -39,7 +39,9 @@
 #          --wrap "build/hoifit eval OUT_DIR --data DATA_ROOT --compare paper"
 #
 # A task's exit status is hoifit batch's: 0, 1 when some of its videos failed (each is
-# named in the task's log, hoifit-<job>_<task>.out), 2 for bad arguments.
+# named in the task's log, hoifit-<job>_<task>.out), 2 for bad arguments, 143 when Slurm
+# stopped it (SIGTERM at the time limit or on scancel: it stops after the current
+# iteration, writes nothing partial and says how many videos are done; resubmit the task).
 #
 #SBATCH --job-name=hoifit
 #SBATCH --array=0-9

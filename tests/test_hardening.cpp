@@ -1,11 +1,12 @@
 // Issue 7's hardening items that the other test files do not cover, on `hoifit` run as a
-// child process the way a user runs it: SIGINT during fit and batch (exit 130, nothing
-// written), degenerate CAD refused at load naming the file, options and inputs out of range
-// refused with exit status 2 and no output, fit and batch writing nothing outside --out, and
-// paths with spaces and non-ASCII names. (Covered elsewhere: SIGKILL + --resume, shards and
-// the injected device faults in test_search.cpp; the CAD checks one by one in test_cad.cpp.)
-// Every run is tiny (one 4-frame clean video, 32 px masks, one model, part and hand) so that
-// each test takes a few seconds (more under ASan).
+// child process the way a user runs it: SIGINT and SIGTERM during fit, batch, render and
+// synth (exit 130 or 143, nothing partial written, ffmpeg killed; a SIGINT ignored at start
+// stays ignored), degenerate CAD refused at load naming the file, options and inputs out of
+// range refused with exit status 2 and no output, fit and batch writing nothing outside
+// --out, and paths with spaces and non-ASCII names. (Covered elsewhere: SIGKILL + --resume,
+// shards and the injected device faults in test_search.cpp; the CAD checks one by one in
+// test_cad.cpp.) Every run is tiny (one 4-frame clean video, 32 px masks, one model, part
+// and hand) so that each test takes a few seconds (more under ASan).
 #include <gtest/gtest.h>
 
 #include <fcntl.h>
@@ -26,8 +27,10 @@
 #include <vector>
 
 #include "hoifit/cad.hpp"
+#include "hoifit/fileio.hpp"
 #include "hoifit/result.hpp"
 #include "hoifit/synth.hpp"
+#include "hoifit/synth_cad.hpp"
 #include "test_util.hpp"
 
 extern char** environ;
@@ -52,6 +55,7 @@ struct Launch {
   fs::path cwd;
   Strings env;
   fs::path out, err;
+  bool ignore_sigint = false;  // started with SIGINT ignored (as `nohup` or `cmd &` would)
 };
 
 struct Outcome {
@@ -83,12 +87,14 @@ class Child {
     argv_c.push_back(nullptr);
     env_c.push_back(nullptr);
     const std::string out = how_.out.string(), err = how_.err.string(), cwd = how_.cwd.string();
+    const bool ignore_sigint = how_.ignore_sigint;
     pid_ = ::fork();
     if (pid_ == 0) {  // only async-signal-safe calls from here on
       sigset_t none;
       sigemptyset(&none);
       sigprocmask(SIG_SETMASK, &none, nullptr);
-      ::signal(SIGINT, SIG_DFL);
+      ::signal(SIGINT, ignore_sigint ? SIG_IGN : SIG_DFL);
+      ::signal(SIGTERM, SIG_DFL);
       const int o = ::open(out.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
       const int e = ::open(err.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
       if (o < 0 || e < 0 || ::dup2(o, 1) < 0 || ::dup2(e, 2) < 0) ::_exit(126);
@@ -156,12 +162,13 @@ struct TinyData {
   fs::path root, videos, cad, video;
   std::string model;
 
-  explicit TinyData(const fs::path& where, const std::string& category = "microwave")
+  explicit TinyData(const fs::path& where, const std::string& category = "microwave",
+                    uint32_t video_count = 1)
       : root(where) {
     SynthOptions options;
     options.preset = SynthPreset::Clean;
     options.categories = {category};
-    options.videos = 1;
+    options.videos = video_count;
     options.frames = 4;
     options.seed = 9;
     write_synth_dataset(root, options);
@@ -191,37 +198,59 @@ Outcome run(const Strings& args, const fs::path& logs, Launch how = {}) {
   return child.wait();
 }
 
-// SIGINT once the search is iterating: "stop after the current iteration, write nothing
-// partial, exit 130". Without --quiet the progress lines (every tenth of the iterations)
-// show that it iterates: the signal comes after the first, at iteration 30 of 300, which
-// leaves the other 270 (about 2 s in a Release build, far more under ASan) for it to arrive.
-void expect_sigint_stops(const Strings& args, const fs::path& out, const fs::path& logs) {
-  Launch how;
-  how.out = logs / "stdout.txt";
-  how.err = logs / "stderr.txt";
-  Child child(args, how);
+// The sub-folders of `dir`, none when it does not exist (yet).
+std::vector<fs::path> list_directories_or_none(const fs::path& dir) {
+  std::error_code ec;
+  return fs::is_directory(dir, ec) ? list_directories(dir) : std::vector<fs::path>{};
+}
+
+bool contains(const std::string& text, const std::string& part) {
+  return text.find(part) != std::string::npos;
+}
+
+// Starts `args` and waits until its progress lines show the search iterating (without
+// --quiet a line comes every tenth of the iterations: the signal comes after the first, at
+// iteration 30 of 300, which leaves the other 270, about 2 s in a Release build and far
+// more under ASan, for it to arrive).
+void start_and_wait_for_iterations(Child& child) {
   ASSERT_TRUE(child.started());
   bool iterating = false;
   for (int i = 0; i < 6000 && !iterating; ++i) {  // up to 2 minutes (ASan is slow)
     const std::string err = child.err_so_far();
     iterating = err.find("iteration ") != std::string::npos;
-    ASSERT_EQ(err.find("iteration 300/300"), std::string::npos) << "finished before SIGINT";
+    ASSERT_EQ(err.find("iteration 300/300"), std::string::npos) << "finished before the signal";
     if (!iterating) std::this_thread::sleep_for(std::chrono::milliseconds(20));
   }
   ASSERT_TRUE(iterating) << child.err_so_far();
-  ASSERT_TRUE(child.send(SIGINT));
+}
+
+// `sig` once the search is iterating: "stop after the current iteration, write nothing
+// partial, exit 128 + sig" (130 for SIGINT, 143 for SIGTERM, Slurm's at a time limit).
+// `out` must hold `expected` afterwards (nothing, by default).
+Outcome expect_signal_stops(const Strings& args, const fs::path& out, const fs::path& logs,
+                            int sig = SIGINT, const Strings& expected = {}) {
+  Launch how;
+  how.out = logs / "stdout.txt";
+  how.err = logs / "stderr.txt";
+  Child child(args, how);
+  start_and_wait_for_iterations(child);
+  if (::testing::Test::HasFatalFailure()) return {};
+  EXPECT_TRUE(child.send(sig));
   const Outcome r = child.wait();
-  EXPECT_EQ(r.exit_code, 130) << r.err;
-  EXPECT_NE(r.err.find("interrupted; nothing partial was written"), std::string::npos) << r.err;
+  EXPECT_EQ(r.exit_code, 128 + sig) << r.err;
+  const std::string name = sig == SIGINT ? "SIGINT" : "SIGTERM";
+  EXPECT_TRUE(contains(r.err, "stopping after the current step")) << r.err;
+  EXPECT_TRUE(contains(r.err, "interrupted by " + name + "; nothing partial was written")) << r.err;
   EXPECT_EQ(r.err.find("iteration 300/300"), std::string::npos) << r.err;
-  EXPECT_EQ(entries_under(out), Strings{}) << "in " << out;
+  EXPECT_EQ(entries_under(out), expected) << "in " << out;
+  return r;
 }
 
 TEST(HardeningSigint, FitStopsWithStatus130AndWritesNothing) {
   TempDir dir;
   const TinyData data(dir.path() / "data");
   const fs::path out = dir.path() / "out";
-  expect_sigint_stops(
+  expect_signal_stops(
       concat({"fit", data.video.string(), "--out", out.string()}, data.quick("300")), out,
       dir.path());
 }
@@ -230,9 +259,138 @@ TEST(HardeningSigint, BatchStopsWithStatus130AndWritesNothing) {
   TempDir dir;
   const TinyData data(dir.path() / "data");
   const fs::path out = dir.path() / "out";
-  expect_sigint_stops(
+  expect_signal_stops(
       concat({"batch", data.videos.string(), "--out", out.string()}, data.quick("300")), out,
       dir.path());
+}
+
+// SIGTERM (kill's default, scancel's, and Slurm's at the job's time limit) stops batch as
+// SIGINT does, with status 143 and how many videos are done for --resume: here the first of
+// two videos was fitted before (a quick fit), the batch with --resume skips it and is
+// stopped during the second, whose folder is left out; the first's result stays as it was.
+TEST(HardeningSigint, BatchStopsOnSigtermWithStatus143AndSaysHowToGoOn) {
+  TempDir dir;
+  const TinyData data(dir.path() / "data", "microwave", 2);
+  const fs::path out = dir.path() / "out";
+  const std::vector<fs::path> videos = list_directories(data.videos / "microwave");
+  ASSERT_EQ(videos.size(), 2u);
+  const fs::path first = videos[0];  // batch's order
+  const Outcome fitted =
+      run(concat({"fit", first.string(), "--out", out.string(), "--quiet"}, data.quick("3")),
+          dir.path());
+  ASSERT_EQ(fitted.exit_code, 0) << fitted.err;
+  const Strings before = entries_under(out);
+  const std::string result = slurp(out / first.filename() / "result.json");
+  ASSERT_FALSE(result.empty());
+  const Outcome r = expect_signal_stops(
+      concat({"batch", data.videos.string(), "--out", out.string(), "--resume"}, data.quick("300")),
+      out, dir.path(), SIGTERM, before);
+  EXPECT_TRUE(contains(r.err,
+                       "stopped with 1 of this shard's 2 videos done (0 fitted by this "
+                       "run, 0 failed); run it again with --resume"))
+      << r.err;
+  EXPECT_EQ(slurp(out / first.filename() / "result.json"), result);
+}
+
+// A SIGINT ignored when hoifit starts (nohup; `cmd &` in a script) stays ignored: the fit
+// goes on to its end and writes its result.
+TEST(HardeningSigint, SigintIgnoredAtStartStaysIgnored) {
+  TempDir dir;
+  const TinyData data(dir.path() / "data");
+  const fs::path out = dir.path() / "out";
+  Launch how;
+  how.out = dir.path() / "stdout.txt";
+  how.err = dir.path() / "stderr.txt";
+  how.ignore_sigint = true;
+  Child child(concat({"fit", data.video.string(), "--out", out.string()}, data.quick("300")), how);
+  start_and_wait_for_iterations(child);
+  if (HasFatalFailure()) return;
+  EXPECT_TRUE(child.send(SIGINT));
+  const Outcome r = child.wait();
+  EXPECT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_FALSE(contains(r.err, "stopping")) << r.err;
+  EXPECT_TRUE(fs::is_regular_file(out / data.video.filename() / "result.json"));
+}
+
+// SIGINT while render waits for ffmpeg (a stand-in on PATH that records its pid and
+// sleeps a minute; ffmpeg runs in its own process group, which a terminal's Ctrl-C does not
+// reach): ffmpeg is killed at once, hoifit exits 130, and the output folder is left as it
+// was (here: not made at all), no staging folder in it.
+TEST(HardeningSigint, RenderKillsFfmpegAndLeavesNothing) {
+  TempDir dir;
+  const TinyData data(dir.path() / "data");
+  const fs::path fits = dir.path() / "fits", pictures = dir.path() / "pictures";
+  const Outcome fitted =
+      run(concat({"fit", data.video.string(), "--out", fits.string(), "--quiet"}, data.quick("3")),
+          dir.path());
+  ASSERT_EQ(fitted.exit_code, 0) << fitted.err;
+  const fs::path bin = dir.path() / "bin", pid_file = dir.path() / "ffmpeg.pid";
+  fs::create_directories(bin);
+  {
+    std::ofstream script(bin / "ffmpeg");
+    script << "#!/bin/sh\necho $$ > '" << pid_file.string() << ".tmp'\nmv '" << pid_file.string()
+           << ".tmp' '" << pid_file.string() << "'\nexec sleep 60\n";
+  }
+  fs::permissions(bin / "ffmpeg", fs::perms::owner_all);
+  Launch how;
+  how.out = dir.path() / "stdout.txt";
+  how.err = dir.path() / "stderr.txt";
+  how.env = {"PATH=" + bin.string() + ":" + std::string(std::getenv("PATH"))};
+  Child child({"render", (fits / data.video.filename()).string(), "--video", data.video.string(),
+               "--cad", data.cad.string(), "--out", pictures.string()},
+              how);
+  ASSERT_TRUE(child.started());
+  for (int i = 0; i < 6000 && !fs::exists(pid_file); ++i)
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  ASSERT_TRUE(fs::exists(pid_file)) << child.err_so_far();
+  const pid_t ffmpeg = pid_t(std::stol(slurp(pid_file)));
+  const auto sent = std::chrono::steady_clock::now();
+  EXPECT_TRUE(child.send(SIGINT));
+  const Outcome r = child.wait(std::chrono::seconds(30));
+  const double seconds =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - sent).count();
+  EXPECT_EQ(r.exit_code, 130) << r.err;
+  EXPECT_LT(seconds, 20.0) << "ffmpeg was not killed: the render waited for it";
+  EXPECT_TRUE(contains(r.err, "interrupted by SIGINT; nothing partial was written")) << r.err;
+  EXPECT_EQ(entries_under(pictures), Strings{});
+  EXPECT_FALSE(fs::exists(pictures)) << "the folder render made is removed again";
+  EXPECT_EQ(::kill(ffmpeg, 0), -1) << "ffmpeg " << ffmpeg << " still runs";
+  ::kill(ffmpeg, SIGKILL);  // should it still run
+}
+
+// SIGINT while synth writes a dataset: it stops before its next video, exit 130, and what
+// it wrote is whole (every video folder it left reads as a usable video); no temporary
+// file or folder is left.
+TEST(HardeningSigint, SynthStopsBetweenVideosLeavingWholeOnes) {
+  TempDir dir;
+  const fs::path out = dir.path() / "synth";
+  Launch how;
+  how.out = dir.path() / "stdout.txt";
+  how.err = dir.path() / "stderr.txt";
+  Child child({"synth", "--out", out.string(), "--categories", "all", "--videos", "20", "--frames",
+               "12", "--preset", "clean"},
+              how);
+  ASSERT_TRUE(child.started());
+  const fs::path first = out / "videos" / synth_categories().at(0);
+  for (int i = 0; i < 6000 && list_directories_or_none(first).empty(); ++i)
+    std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  EXPECT_TRUE(child.send(SIGINT));
+  const Outcome r = child.wait();
+  EXPECT_EQ(r.exit_code, 130) << r.err;
+  EXPECT_TRUE(contains(r.err, "interrupted by SIGINT; nothing partial was written")) << r.err;
+  std::size_t videos = 0;
+  fs::create_directories(dir.path() / "inspect");
+  for (const std::string& entry : entries_under(out)) {
+    EXPECT_NE(fs::path(entry).filename().string().front(), '.') << entry;
+    const fs::path path = out / entry;
+    if (path.parent_path().parent_path() == out / "videos" && fs::is_directory(path)) {
+      ++videos;
+      const Outcome inspect = run({"inspect", path.string()}, dir.path() / "inspect");
+      EXPECT_EQ(inspect.exit_code, 0) << entry << ": " << inspect.out << inspect.err;
+    }
+  }
+  EXPECT_GE(videos, 1u);
+  EXPECT_LT(videos, 9u * 20u) << "finished before SIGINT";
 }
 
 // A refused run: exit status 2, one line on stderr holding every part, nothing in `out`.

@@ -14,6 +14,9 @@ enum class ErrorKind {
   NoDevice = 3,     // no Vulkan driver or no suitable device
   OutOfMemory = 4,  // host or device memory exhausted
   DeviceLost = 5,   // the Vulkan device was lost during work
+  // Stopped on request (SIGINT or SIGTERM, through a stop flag the caller set): nothing
+  // partial was written. The CLI exits with 128 + the signal's number (130, 143).
+  Interrupted = 130,
 };
 
 class Error : public std::runtime_error {
@@ -28,5 +31,6 @@ class Error : public std::runtime_error {
 
 inline Error bad_input(const std::string& what) { return Error(ErrorKind::BadInput, what); }
 inline Error internal_error(const std::string& what) { return Error(ErrorKind::Internal, what); }
+inline Error interrupted_error() { return Error(ErrorKind::Interrupted, "interrupted"); }
 
 }  // namespace hoifit

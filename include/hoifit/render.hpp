@@ -37,6 +37,7 @@
 // plotting.
 #pragma once
 #include <array>
+#include <atomic>
 #include <cstdint>
 #include <filesystem>
 #include <optional>
@@ -170,6 +171,9 @@ struct RenderOptions {
   // frame, generous for a video that normally encodes in a second or two.
   double ffmpeg_timeout_s = 0;
   unsigned threads = 0;       // rasteriser threads (0: all)
+  // Set (by a signal handler): interrupted_error() before the next picture, or at once
+  // while ffmpeg runs (it is killed with its process group); out_dir is left as it was.
+  const std::atomic<bool>* stop = nullptr;
 };
 
 struct RenderSummary {

@@ -132,15 +132,13 @@ struct SearchOptions {
   double anneal_begin = 0.5, anneal_end = 0.75;
   unsigned threads = 0;
   std::function<void(const SearchProgress&)> progress;
-  const std::atomic<bool>* stop = nullptr;  // set: stop after the current iteration
+  // Set (by a signal handler): interrupted_error() after the current iteration.
+  const std::atomic<bool>* stop = nullptr;
   // Tests: make combination `inject_failure` (index into the combination list) return a
   // non-finite energy from this iteration on.
   std::optional<uint32_t> inject_failure;
   uint32_t inject_failure_iteration = 0;
 };
-
-// Raised (as Error Internal with this message prefix) when SearchOptions::stop was set.
-inline constexpr const char* kInterrupted = "interrupted";
 
 // Fits one video against the given models of its category (all of them when
 // options.model_id is empty). Fills every FitResult field except backend, device and

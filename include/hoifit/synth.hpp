@@ -65,6 +65,7 @@
 // files are written in a fixed order, so the same seed gives the same bytes.
 #pragma once
 #include <array>
+#include <atomic>
 #include <cstdint>
 #include <filesystem>
 #include <optional>
@@ -95,6 +96,9 @@ struct SynthOptions {
   // drawing them (the draws still happen, so the rest of the scene is drawn as before);
   // out of range: Error (BadInput).
   std::optional<uint32_t> model_index, part;
+  // Set (by a signal handler): write_synth_dataset throws interrupted_error() before its
+  // next model or video; what it wrote before stays, each video folder whole.
+  const std::atomic<bool>* stop = nullptr;
 };
 
 // Image geometry shared by every synthetic video.

@@ -2,9 +2,7 @@
 #include <unistd.h>
 
 #include <array>
-#include <atomic>
 #include <chrono>
-#include <csignal>
 #include <cstdio>
 #include <filesystem>
 #include <map>
@@ -17,6 +15,7 @@
 
 #include "app/args.hpp"
 #include "app/commands.hpp"
+#include "app/stop.hpp"
 #include "hoifit/backend.hpp"
 #include "hoifit/cad.hpp"
 #include "hoifit/config.hpp"
@@ -109,20 +108,6 @@ pictures/ (hoifit render's overlays, contact sheet, top view, plots).
 The defaults keep the demo within about 3 minutes on 2 CPU cores without a GPU; the
 accuracy benchmark (scripts/bench-accuracy.sh) uses the full settings.
 )";
-
-std::atomic<bool> g_stop{false};
-extern "C" void on_sigint(int) { g_stop.store(true); }
-
-struct SigintGuard {
-  struct sigaction previous {};
-  SigintGuard() {
-    struct sigaction action {};
-    action.sa_handler = on_sigint;
-    sigemptyset(&action.sa_mask);
-    sigaction(SIGINT, &action, &previous);
-  }
-  ~SigintGuard() { sigaction(SIGINT, &previous, nullptr); }
-};
 
 enum class Verbosity { Quiet, Normal, Verbose };
 
@@ -314,7 +299,7 @@ FitResult fit_one(const std::filesystem::path& video_dir, const std::string& cat
   options.weights = common.config.for_category(video.category);
   apply_weight_overrides(options.weights, common.weight_overrides);
   options.progress = make_progress(common.verbosity, video.name);
-  options.stop = &g_stop;
+  options.stop = stop_flag();
   FitResult result = fit_video(video, cache.get(video.category), rasterizer, options);
   const std::string name = rasterizer.name();
   result.backend = name.rfind("vulkan", 0) == 0 ? "vulkan" : "cpu";
@@ -364,11 +349,6 @@ FitResult fit_with_fallback(const std::filesystem::path& video_dir, const std::s
   }
 }
 
-int interrupted() {
-  std::fprintf(stderr, "hoifit: interrupted; nothing partial was written\n");
-  return 130;
-}
-
 }  // namespace
 
 int cmd_fit(const std::vector<std::string>& argv) {
@@ -391,13 +371,8 @@ int cmd_fit(const std::vector<std::string>& argv) {
   require_directory(common.cad);
   ModelCache cache(common.cad);
   std::unique_ptr<Rasterizer> rasterizer = make_rasterizer(common.backend, common.device);
-  SigintGuard guard;
-  try {
-    fit_with_fallback(args.positional()[0], args.str("category", ""), common, cache, rasterizer);
-  } catch (const Error& e) {
-    if (std::string(e.what()) == kInterrupted) return interrupted();
-    throw;
-  }
+  StopGuard guard;
+  fit_with_fallback(args.positional()[0], args.str("category", ""), common, cache, rasterizer);
   return 0;
 }
 
@@ -436,11 +411,21 @@ int cmd_batch(const std::vector<std::string>& argv) {
   if (videos.empty()) throw bad_input(root.string() + ": no video folders under <category>/");
   ModelCache cache(common.cad);
   std::unique_ptr<Rasterizer> rasterizer = make_rasterizer(common.backend, common.device);
-  SigintGuard guard;
+  StopGuard guard;
   std::vector<std::string> failures;
   std::size_t done = 0, skipped = 0, mine = 0;
+  const std::size_t mine_total = (videos.size() + shards - 1 - shard) / shards;
+  // Stopped by a signal: the finished results stay, and --resume goes on from there.
+  auto stop_here = [&] {
+    std::fprintf(stderr,
+                 "hoifit batch: stopped with %zu of this shard's %zu videos done (%zu fitted by "
+                 "this run, %zu failed); run it again with --resume to go on\n",
+                 done + skipped, mine_total, done, failures.size());
+    return interrupted_error();
+  };
   for (std::size_t i = 0; i < videos.size(); ++i) {
     if (i % shards != shard) continue;
+    if (stop_flag()->load()) throw stop_here();
     ++mine;
     const auto& [category, dir] = videos[i];
     const std::filesystem::path result_path = common.out / dir.filename() / "result.json";
@@ -460,7 +445,7 @@ int cmd_batch(const std::vector<std::string>& argv) {
       fit_with_fallback(dir, category, common, cache, rasterizer);
       ++done;
     } catch (const Error& e) {
-      if (std::string(e.what()) == kInterrupted) return interrupted();
+      if (e.kind() == ErrorKind::Interrupted) throw stop_here();
       failures.push_back(dir.string() + ": " + e.what());
       std::fprintf(stderr, "hoifit batch: %s: FAILED: %s\n", dir.string().c_str(), e.what());
     } catch (const std::bad_alloc&) {
@@ -471,7 +456,6 @@ int cmd_batch(const std::vector<std::string>& argv) {
       failures.push_back(dir.string() + ": " + e.what());
       std::fprintf(stderr, "hoifit batch: %s: FAILED: %s\n", dir.string().c_str(), e.what());
     }
-    if (g_stop.load()) return interrupted();
   }
   std::printf("batch: %zu videos in this shard, %zu fitted, %zu already done, %zu failed\n", mine,
               done, skipped, failures.size());
@@ -523,12 +507,13 @@ int cmd_demo(const std::vector<std::string>& argv) {
   const std::filesystem::path data = out / "data";
   std::printf("hoifit demo: writing %zu synthetic videos (d3d preset, %u frames) to %s\n",
               synth.categories.size(), synth.frames, (data / "videos").string().c_str());
+  StopGuard guard;
+  synth.stop = stop_flag();
   write_synth_dataset(data, synth);
   ModelCache cache(common.cad);
   std::unique_ptr<Rasterizer> rasterizer = make_rasterizer(common.backend, common.device);
   std::printf("hoifit demo: backend %s; %u iterations, masks %u px\n", rasterizer->name().c_str(),
               common.search.iterations, common.search.mask_size);
-  SigintGuard guard;
   std::vector<std::string> failures;
   // This run's videos only are fitted and evaluated (an earlier demo in the same folder
   // may have left other categories' videos and results).
@@ -551,6 +536,7 @@ int cmd_demo(const std::vector<std::string>& argv) {
         RenderOptions render;
         render.threads = common.search.threads;
         render.video = true;
+        render.stop = stop_flag();
         const RenderInputs inputs =
             load_render_inputs(common.out / r.video / "result.json", video, common.cad);
         const RenderSummary pictures = render_result(inputs, out / "pictures" / r.video, render);
@@ -558,7 +544,7 @@ int cmd_demo(const std::vector<std::string>& argv) {
           std::printf("  (%s)\n", pictures.notice.c_str());
         }
       } catch (const Error& e) {
-        if (std::string(e.what()) == kInterrupted) return interrupted();
+        if (e.kind() == ErrorKind::Interrupted) throw;
         failures.push_back(video.string() + ": " + e.what());
         std::fprintf(stderr, "hoifit demo: %s: FAILED: %s\n", video.string().c_str(), e.what());
       }

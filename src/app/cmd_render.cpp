@@ -7,6 +7,7 @@
 
 #include "app/args.hpp"
 #include "app/commands.hpp"
+#include "app/stop.hpp"
 #include "hoifit/error.hpp"
 #include "hoifit/render.hpp"
 
@@ -50,6 +51,8 @@ int cmd_render(const std::vector<std::string>& argv) {
   options.annotate = !args.has("no-annotate");
   options.thumbnail_width = int(args.integer("thumbnail-width", 320, 16, 4096));
   const RenderInputs inputs = load_render_inputs(args.positional()[0], video, cad);
+  StopGuard guard;
+  options.stop = stop_flag();
   const RenderSummary summary = render_result(inputs, out, options);
   if (!summary.notice.empty())
     std::fprintf(stderr, "hoifit render: note: %s\n", summary.notice.c_str());

@@ -6,6 +6,7 @@
 
 #include "app/args.hpp"
 #include "app/commands.hpp"
+#include "app/stop.hpp"
 #include "hoifit/error.hpp"
 #include "hoifit/synth.hpp"
 #include "hoifit/synth_cad.hpp"
@@ -41,6 +42,8 @@ int cmd_synth(const std::vector<std::string>& argv) {
   options.frames = uint32_t(args.integer("frames", 0, 4, 1000));
   if (!args.has("frames")) options.frames = 0;
   options.seed = uint64_t(args.integer("seed", 1, 0, 9007199254740991L));
+  StopGuard guard;
+  options.stop = stop_flag();
   const std::size_t written = write_synth_dataset(out, options);
   std::printf("wrote %zu videos to %s\n", written, (out / "videos").string().c_str());
   return 0;

@@ -7,6 +7,7 @@
 #include <vector>
 
 #include "app/commands.hpp"
+#include "app/stop.hpp"
 #include "hoifit/error.hpp"
 
 namespace {
@@ -60,6 +61,7 @@ int main(int argc, char** argv) {
     std::fprintf(stderr, "hoifit: unknown command '%s'\n%s", command.c_str(), kUsage);
     return 2;
   } catch (const hoifit::Error& e) {
+    if (e.kind() == hoifit::ErrorKind::Interrupted) return hoifit::app::report_interrupted(command);
     std::fprintf(stderr, "hoifit %s: %s\n", command.c_str(), e.what());
     return e.exit_status();
   } catch (const std::bad_alloc&) {

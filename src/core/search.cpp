@@ -610,7 +610,7 @@ FitResult fit_video(const Video& input_video, const Models& all_models, Rasteriz
       options.rescan_at > 0 ? uint32_t(std::lround(options.rescan_at * options.iterations))
                             : options.iterations;
   for (uint32_t iteration = 0; iteration < options.iterations; ++iteration) {
-    if (options.stop != nullptr && options.stop->load()) throw internal_error(kInterrupted);
+    if (options.stop != nullptr && options.stop->load()) throw interrupted_error();
     if (iteration == rescan_iteration && iteration > 0) {
       rescan_motion(energy, problem, human, models, combos, failed, iteration, params, adam,
                     rescanned);

@@ -269,15 +269,20 @@ std::size_t write_synth_dataset(const fs::path& out, const SynthOptions& options
       options.categories.empty() ? synth_categories() : options.categories;
   const Mannequin mannequin;
   std::size_t written = 0;
+  auto check_stop = [&] {
+    if (options.stop != nullptr && options.stop->load()) throw interrupted_error();
+  };
   for (const std::string& category : categories) {
     const std::vector<ArticulatedModel> models = make_category_models(category);
     // The CAD models, under their numeric ids (3d_info.txt's CAD id is a number).
     for (uint32_t m = 0; m < models.size(); ++m) {
+      check_stop();
       ArticulatedModel renamed = models[m];
       renamed.id = synth_cad_numeric_id(category, m);
       write_cad_model(out / "cad", renamed);
     }
     for (uint32_t v = 0; v < options.videos; ++v) {
+      check_stop();
       const SynthScene scene = make_synth_scene(models, category, v, options);
       write_synth_video(out / "videos" / category / scene.video_name, models[scene.model_index],
                         scene, mannequin);
