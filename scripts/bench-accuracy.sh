@@ -36,6 +36,8 @@
 # long part: every video searches all its category's combinations (24-72) x frames (20-40)
 # for 200 iterations; on a 2-core machine without GPU that is hours at full size (use
 # --mask-size 64 or a GPU).
+# Exit status: 0; 1 when a video's fit failed (after the tables, which list it); 2 for bad
+# options; hoifit batch's own otherwise (130 or 143 when it was interrupted: run again).
 set -euo pipefail
 
 HOIFIT=${HOIFIT:-$(dirname "$0")/../build/hoifit}
@@ -79,7 +81,10 @@ hoifit_benchmark "$data" $synth_stamp
 
 # Runs `hoifit batch` into $1 with the extra options $2..., resuming a run with the same
 # options and starting afresh otherwise; exit status 1 (some videos failed) is reported and
-# left to the evaluation, which counts and lists the failures.
+# left to the evaluation, which counts and lists the failures, and the script then ends
+# with status 1 after the tables (a benchmark whose every fit failed prints tables of
+# failures and must not pass for a result).
+failed_runs=()
 fit() {
   local results=$1
   shift
@@ -89,6 +94,7 @@ fit() {
   hoifit_batch "$data" "$results" "${options[@]}" || status=$?
   if [ "$status" -eq 1 ]; then
     echo "bench-accuracy: some videos of $results failed (listed in its table)" >&2
+    failed_runs+=("$results")
   elif [ "$status" -ne 0 ]; then
     echo "bench-accuracy: hoifit batch failed (status $status)" >&2
     exit "$status"
@@ -122,3 +128,7 @@ echo
 echo "benchmark: $data ($synth_stamp)"
 echo "results:   $out/results-hoi, $out/results-no-hoi"
 echo "tables:    $out/eval-hoi.md, $out/eval-no-hoi.md (and .json)"
+if [ "${#failed_runs[@]}" -gt 0 ]; then
+  echo "bench-accuracy: videos failed in ${failed_runs[*]} (the tables' Failures list them)" >&2
+  exit 1
+fi

@@ -37,6 +37,12 @@ void write_file_atomic(const std::filesystem::path& path, std::string_view bytes
 void write_folder_atomic(const std::filesystem::path& dest,
                          const std::function<void(const std::filesystem::path& temp)>& fill);
 
+// Makes the renames into `dir` durable (fsync of the directory). A file system that cannot
+// sync directories (EINVAL, ENOTSUP, ENOSYS: some network and FUSE mounts) is not an error;
+// others are Error (BadInput) "<dir>: cannot open the directory (...)" or "cannot sync the
+// directory (...)".
+void sync_directory(const std::filesystem::path& dir);
+
 // write_file_atomic of value.dump(2) followed by a newline. A string that is not valid
 // UTF-8 cannot be serialised and throws Error (Internal) naming the path.
 void write_json_atomic(const std::filesystem::path& path, const nlohmann::json& value);

@@ -603,9 +603,10 @@ std::optional<fs::path> find_on_path(const std::string& name) {
 // `log`, killing the group after timeout_s seconds; "" when it exited with status 0, else
 // what went wrong ("exit status N", "killed by signal N", "timed out after S s, killed",
 // "cannot start (...)"). *retry: whether another encoder is worth a try (not after a
-// timeout).
+// timeout). When *stop is set while it runs, the group is killed and interrupted_error()
+// thrown once it has ended.
 std::string run_program(const std::vector<std::string>& argv, const fs::path& log, double timeout_s,
-                        bool* retry) {
+                        const std::atomic<bool>* stop, bool* retry) {
   *retry = true;
   posix_spawn_file_actions_t actions;
   posix_spawn_file_actions_init(&actions);
@@ -626,19 +627,26 @@ std::string run_program(const std::vector<std::string>& argv, const fs::path& lo
   if (rc != 0) return "cannot start (" + std::string(std::strerror(rc)) + ")";
   const auto deadline = std::chrono::steady_clock::now() + std::chrono::duration<double>(timeout_s);
   int status = 0;
-  bool timed_out = false;
+  bool timed_out = false, stopped = false;
   for (;;) {
-    const pid_t done = ::waitpid(pid, &status, timed_out ? 0 : WNOHANG);
+    const pid_t done = ::waitpid(pid, &status, timed_out || stopped ? 0 : WNOHANG);
     if (done == pid) break;
     if (done < 0 && errno != EINTR)
       return "cannot wait for it (" + std::string(std::strerror(errno)) + ")";
-    if (done == 0 && std::chrono::steady_clock::now() >= deadline) {
-      ::kill(-pid, SIGKILL);  // the group: a wrapper script's children too
+    if (done != 0) continue;
+    // It runs in its own process group (a terminal's Ctrl-C does not reach it): the group
+    // is killed here, a wrapper script's children too.
+    if (stop != nullptr && stop->load()) {
+      ::kill(-pid, SIGKILL);
+      stopped = true;
+    } else if (std::chrono::steady_clock::now() >= deadline) {
+      ::kill(-pid, SIGKILL);
       timed_out = true;
-    } else if (done == 0) {
+    } else {
       std::this_thread::sleep_for(std::chrono::milliseconds(20));
     }
   }
+  if (stopped) throw interrupted_error();
   if (timed_out) {
     *retry = false;
     return "timed out after " + fmt("%g", timeout_s) + " s, killed";
@@ -683,35 +691,41 @@ std::string encode_video(const fs::path& out_dir, const RenderOptions& options, 
   const double timeout_s =
       options.ffmpeg_timeout_s > 0 ? options.ffmpeg_timeout_s : 60.0 + 10.0 * double(frames);
   std::string outcome, why;
-  // libx264 where ffmpeg has it, else its built-in MPEG-4 encoder.
-  for (const char* codec : {"libx264", "mpeg4"}) {
-    bool retry = true;
-    outcome = run_program({ffmpeg->string(),
-                           "-nostdin",
-                           "-y",
-                           "-loglevel",
-                           "error",
-                           "-framerate",
-                           fmt("%g", options.fps),
-                           "-start_number",
-                           "0",
-                           "-i",
-                           pattern,
-                           "-vf",
-                           "pad=ceil(iw/2)*2:ceil(ih/2)*2,format=yuv420p",
-                           "-c:v",
-                           codec,
-                           "-q:v",
-                           "3",
-                           "-movflags",
-                           "+faststart",
-                           tmp.string()},
-                          log, timeout_s, &retry);
-    if (outcome.empty()) break;
-    why = last_line(log);
-    if (!retry) break;
-  }
   std::error_code ec;
+  try {
+    // libx264 where ffmpeg has it, else its built-in MPEG-4 encoder.
+    for (const char* codec : {"libx264", "mpeg4"}) {
+      bool retry = true;
+      outcome = run_program({ffmpeg->string(),
+                             "-nostdin",
+                             "-y",
+                             "-loglevel",
+                             "error",
+                             "-framerate",
+                             fmt("%g", options.fps),
+                             "-start_number",
+                             "0",
+                             "-i",
+                             pattern,
+                             "-vf",
+                             "pad=ceil(iw/2)*2:ceil(ih/2)*2,format=yuv420p",
+                             "-c:v",
+                             codec,
+                             "-q:v",
+                             "3",
+                             "-movflags",
+                             "+faststart",
+                             tmp.string()},
+                            log, timeout_s, options.stop, &retry);
+      if (outcome.empty()) break;
+      why = last_line(log);
+      if (!retry) break;
+    }
+  } catch (...) {  // interrupted: nothing of it left
+    fs::remove(log, ec);
+    fs::remove(tmp, ec);
+    throw;
+  }
   fs::remove(log, ec);
   if (!outcome.empty() || !fs::is_regular_file(tmp, ec)) {
     fs::remove(tmp, ec);
@@ -725,15 +739,6 @@ std::string encode_video(const fs::path& out_dir, const RenderOptions& options, 
                     ec.message() + ")");
   }
   return "";
-}
-
-// Makes the renames into `dir` durable where the file system can (best effort: the
-// pictures are complete either way).
-void sync_folder(const fs::path& dir) {
-  const int fd = ::open(dir.c_str(), O_RDONLY | O_DIRECTORY | O_CLOEXEC);
-  if (fd < 0) return;
-  ::fsync(fd);
-  ::close(fd);
 }
 
 }  // namespace
@@ -895,7 +900,11 @@ RenderSummary render_result(const RenderInputs& in, const fs::path& out_dir,
     const int factor = std::max(
         1, (in.video.width + options.thumbnail_width - 1) / std::max(options.thumbnail_width, 1));
     std::vector<RgbImage> thumbs;
+    auto check_stop = [&] {
+      if (options.stop != nullptr && options.stop->load()) throw interrupted_error();
+    };
     for (std::size_t t = 0; t < frames; ++t) {
+      check_stop();
       RgbImage image = renderer.overlay(t, read_rgb_image(in.video.frames.at(t).image));
       thumbs.push_back(downscale(image, factor));
       if (options.annotate) renderer.annotate(image, t);
@@ -911,6 +920,7 @@ RenderSummary render_result(const RenderInputs& in, const fs::path& out_dir,
     write("motion.png", motion_plot(in));
     write("energy.png", energy_plot(in));
     pending.get();
+    check_stop();
     if (options.video) {
       summary.notice = encode_video(staging, options, frames, &missing_ffmpeg);
       summary.mp4 = summary.notice.empty();
@@ -944,7 +954,7 @@ RenderSummary render_result(const RenderInputs& in, const fs::path& out_dir,
   fs::remove_all(staging, ec);
   remove_stale_frames(out_dir, frames);
   if (!summary.mp4) fs::remove(out_dir / "video.mp4", ec);  // an earlier run's, now out of date
-  sync_folder(out_dir);
+  sync_directory(out_dir);
   // The same missing ffmpeg is worth one notice per process, not one per video.
   static std::atomic<bool> told_missing{false};
   if (missing_ffmpeg && told_missing.exchange(true)) summary.notice.clear();

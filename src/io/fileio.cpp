@@ -89,20 +89,28 @@ void write_all(int fd, std::string_view bytes, const std::string& name) {
   }
 }
 
-// Makes a rename in `dir` durable. EINVAL, ENOTSUP / EOPNOTSUPP and ENOSYS mean the file
-// system does not support syncing directories (some network and FUSE mounts), which is
-// not an error: the file is complete and in place.
-void sync_directory(const fs::path& dir, const std::string& name) {
+// sync_directory with errors "<name>: cannot open|sync <what> (...)": `name` the file or
+// folder whose rename it makes durable and `what` "its directory", or the directory itself
+// and "the directory".
+void sync_directory_for(const fs::path& dir, const std::string& name,
+                        const char* what = "its directory") {
   const int fd = ::open(dir.c_str(), O_RDONLY | O_DIRECTORY | O_CLOEXEC);
-  if (fd < 0) throw bad_input(name + ": cannot open its directory (" + errno_text(errno) + ")");
+  if (fd < 0)
+    throw bad_input(name + ": cannot open " + what + " (" + errno_text(errno) + ")");
   UniqueFd guard(fd);
+  // EINVAL, ENOTSUP / EOPNOTSUPP and ENOSYS: the file system does not sync directories (some
+  // network and FUSE mounts); the file is complete and in place.
   if (::fsync(fd) != 0 && errno != EINVAL && errno != ENOTSUP && errno != EOPNOTSUPP &&
       errno != ENOSYS) {
-    throw bad_input(name + ": cannot sync its directory (" + errno_text(errno) + ")");
+    throw bad_input(name + ": cannot sync " + what + " (" + errno_text(errno) + ")");
   }
 }
 
 }  // namespace
+
+void sync_directory(const fs::path& dir) {
+  sync_directory_for(dir, dir.string(), "the directory");
+}
 
 std::string read_file(const fs::path& path, std::uint64_t max_bytes) {
   const std::string name = path.string();
@@ -170,7 +178,7 @@ void write_file_atomic(const fs::path& path, std::string_view bytes) {
     throw;
   }
   const fs::path dir = path.parent_path();
-  sync_directory(dir.empty() ? fs::path(".") : dir, name);
+  sync_directory_for(dir.empty() ? fs::path(".") : dir, name);
 }
 
 namespace {
@@ -223,7 +231,7 @@ void write_folder_atomic(const fs::path& dest, const std::function<void(const fs
   try {
     fill(temp);
     install_folder(temp, dest, old_name);
-    sync_directory(parent, dest.string());
+    sync_directory_for(parent, dest.string());
   } catch (...) {
     fs::remove_all(temp, ec);
     throw;
