@@ -403,30 +403,47 @@ TEST_F(PartnetImport, ModelWithoutTheRootRotationIsOrientedFromSapienWorld) {
   expect_vec(m.joints[0].axis, {0, 1, 0});
 }
 
-TEST_F(PartnetImport, HelperLinkTakesItsChildsLabel) {
-  // SAPIEN's screw joints: slider -> link_0_helper (no mesh, no semantics line) ->
-  // continuous -> link_0. The slider is kept, with link_0's label and meshes.
-  std::string urdf = replaced(kCabinetUrdf, R"(<joint name="joint_1" type="prismatic">
+// The cabinet with its drawer's joint as SAPIEN's screw joints are: joint_1 (of type
+// `helper_joint`) -> link_1_helper (no mesh, no semantics line) -> continuous -> link_1.
+std::string cabinet_with_screw_joint(const std::string& helper_joint) {
+  return replaced(kCabinetUrdf, R"(<joint name="joint_1" type="prismatic">
 		<origin xyz="0 -0.5 0" rpy="1.5707963267948966 0 0"/>
 		<axis xyz="0 1 0"/>
 		<child link="link_1"/>)",
-                              R"(<link name="link_1_helper"/>
+                  R"(<link name="link_1_helper"/>
 	<joint name="joint_6" type="continuous">
 		<axis xyz="0 1 0"/>
 		<child link="link_1"/>
 		<parent link="link_1_helper"/>
 	</joint>
-	<joint name="joint_1" type="prismatic">
+	<joint name="joint_1" type=")" + helper_joint + R"(">
 		<origin xyz="0 -0.5 0" rpy="1.5707963267948966 0 0"/>
 		<axis xyz="0 1 0"/>
 		<child link="link_1_helper"/>)");
-  write_text(src_ / "mobility.urdf", urdf);
+}
+
+TEST_F(PartnetImport, HelperLinkTakesItsChildsLabel) {
+  // A prismatic screw joint: the slider is kept, with link_1's label and meshes.
+  write_text(src_ / "mobility.urdf", cabinet_with_screw_joint("prismatic"));
   std::vector<std::string> warnings;
   const ArticulatedModel m = hoifit::import_partnet(src_, collecting(warnings));
   EXPECT_TRUE(warnings.empty()) << warnings[0];  // link_1 is not a continuous drawer
   ASSERT_EQ(m.movable_count(), 2u);
   EXPECT_EQ(m.joints[1].type, hoifit::JointType::Prismatic);
   EXPECT_TRUE(same_points(part_vertices(m, 1), box_points({0, -0.5, 0.1}, {2, 1, 1}, 2)));
+}
+
+TEST_F(PartnetImport, ContinuousDrawerBelowAFixedHelperIsNamed) {
+  // The helper fixed to the body: nothing moves the drawer but its continuous joint, so it
+  // is not imported, and the warning names it.
+  write_text(src_ / "mobility.urdf", cabinet_with_screw_joint("fixed"));
+  std::vector<std::string> warnings;
+  const ArticulatedModel m = hoifit::import_partnet(src_, collecting(warnings));
+  ASSERT_EQ(m.movable_count(), 1u);  // the door
+  EXPECT_EQ(m.joints[0].type, hoifit::JointType::Revolute);
+  ASSERT_EQ(warnings.size(), 1u);
+  EXPECT_TRUE(message_has(warnings[0], {"continuous", "not imported", "'link_1' 'drawer'"}))
+      << warnings[0];
 }
 
 TEST(PartnetImportLabels, Classification) {

@@ -278,11 +278,14 @@ ArticulatedModel import_partnet(const fs::path& src_dir, const PartnetImportOpti
     const auto kind = classify_partnet_label(label);
     if (joint.type == UrdfJointType::Continuous) {
       // Below a helper link (no meshes, this joint its only child: the link above carries
-      // this label, link_label), the link moves with the joint above it.
+      // this label, link_label) on a revolute or prismatic joint, the link moves with that
+      // joint, which is imported; below a helper on a fixed joint it is not, and is named.
       const int parent = urdf.link_index(joint.parent);
+      const int above = urdf.parent_joint[size_t(parent)];
       const bool below_helper = urdf.links[size_t(parent)].visuals.empty() &&
-                                urdf.child_joints[size_t(parent)].size() == 1 &&
-                                urdf.parent_joint[size_t(parent)] >= 0;
+                                urdf.child_joints[size_t(parent)].size() == 1 && above >= 0 &&
+                                (urdf.joints[size_t(above)].type == UrdfJointType::Revolute ||
+                                 urdf.joints[size_t(above)].type == UrdfJointType::Prismatic);
       if (kind && !below_helper)
         append(continuous, name_text(joint.child) + " " + name_text(label));
       continue;
