@@ -565,7 +565,21 @@ TEST(HardeningOutput, BatchReportsAnUnwritableVideoAndResumeChecksTheVideo) {
   EXPECT_EQ(read_result(out / video / "result.json").video, video);
   r = run(concat(batch, {"--resume"}), dir.path());
   ASSERT_EQ(r.exit_code, 0) << r.err;
-  EXPECT_TRUE(contains_all(r.out, {"0 fitted, 1 already done"})) << r.out;
+  EXPECT_TRUE(contains_all(r.out, {"0 fitted, 1 already done, 0 failed"})) << r.out;
+  EXPECT_FALSE(contains_all(r.err, {"other settings"})) << r.err;
+  // The same with other settings: kept still, and said (the result's and this run's values).
+  const std::string finished = slurp(out / video / "result.json");
+  Strings other_settings = concat(batch, {"--resume", "--weights", "facing=0.25"});
+  other_settings[std::find(other_settings.begin(), other_settings.end(), "3") -
+                 other_settings.begin()] = "4";  // --iters 4
+  r = run(other_settings, dir.path());
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_TRUE(contains_all(r.out, {"0 fitted, 1 already done (1 with other settings)"})) << r.out;
+  EXPECT_TRUE(contains_all(r.err, {"--resume keeps " + (out / video / "result.json").string(),
+                                   "fitted with other settings (iterations 3, now 4; ",
+                                   "weights.facing 0.5, now 0.25", "a new --out"}))
+      << r.err;
+  EXPECT_EQ(slurp(out / video / "result.json"), finished);
 
   // A fit that fails after its output folder was made (no such model) leaves no folder.
   Strings no_model =

@@ -148,6 +148,13 @@ FitResult fit_video(const Video& video,
                     const std::vector<std::shared_ptr<const ArticulatedModel>>& models,
                     Rasterizer& rasterizer, const SearchOptions& options);
 
+// The part of result.json's "settings" that the options alone decide, whatever the video
+// (a JSON object, dumped): weights, sigma, lr, iterations, the modes (init, selection,
+// motion, ground, window, depth), rescan_at, sigma_anneal_iterations, and mask_size when
+// options.mask_size is set. fit_video's settings hold these keys with these values; batch
+// --resume compares a finished result's with them.
+std::string options_settings_json(const SearchOptions& options);
+
 // The reference's initial size guess for a model (cm per unit extent).
 double reference_size_guess(std::string_view category, std::string_view cad_id);
 

@@ -87,8 +87,10 @@ writes OUT_DIR/<video>/result.json for each. A failed video is reported and the 
 on; the exit status is then non-zero.
   --categories LIST comma-separated categories (default: all nine)
   --shard I/N       only the videos whose index (0-based, in sorted order) modulo N is I
-  --resume          skip videos whose result.json exists and reads back as this video's
-                    (settings are not compared: use a new OUT_DIR for new settings)
+  --resume          skip videos whose result.json exists and reads back as this video's,
+                    whatever its settings (one fitted with other weights, iterations,
+                    modes or mask size is named, and counted at the end: use a new
+                    OUT_DIR for new settings)
   and every option of `hoifit fit` except --category.
 )";
 
@@ -250,6 +252,45 @@ class ModelCache {
   std::map<std::string, std::vector<std::shared_ptr<const ArticulatedModel>>> cache_;
 };
 
+// The search options of a video of `category`: the common ones with the category's
+// weights and the --weights overrides.
+SearchOptions search_options(const Common& common, const std::string& category) {
+  SearchOptions options = common.search;
+  options.weights = common.config.for_category(category);
+  apply_weight_overrides(options.weights, common.weight_overrides);
+  return options;
+}
+
+// How a finished result's settings differ from those this run would give the video
+// (options_settings_json's keys): "" when alike, else up to three as "iterations 100, now
+// 200", "weights.facing 0.5, now 0.25" ("absent" where the result lacks the key).
+std::string settings_difference(const std::string& result_settings,
+                                const std::string& current_settings) {
+  const nlohmann::json result = nlohmann::json::parse(result_settings);
+  const nlohmann::json current = nlohmann::json::parse(current_settings);
+  std::vector<std::string> differences;
+  auto compare = [&](const std::string& name, const nlohmann::json* was,
+                     const nlohmann::json& now) {
+    if (was != nullptr && *was == now) return;
+    differences.push_back(name + " " + (was == nullptr ? std::string("absent") : was->dump()) +
+                          ", now " + now.dump());
+  };
+  for (const auto& [key, now] : current.items()) {
+    const nlohmann::json* was = result.contains(key) ? &result.at(key) : nullptr;
+    if (now.is_object() && was != nullptr && was->is_object()) {
+      for (const auto& [inner, value] : now.items())
+        compare(key + "." + inner, was->contains(inner) ? &was->at(inner) : nullptr, value);
+    } else {
+      compare(key, was, now);
+    }
+  }
+  std::string text;
+  for (std::size_t i = 0; i < differences.size() && i < 3; ++i)
+    text += (i > 0 ? "; " : "") + differences[i];
+  if (differences.size() > 3) text += "; " + std::to_string(differences.size() - 3) + " more";
+  return text;
+}
+
 // Fits one video and writes its result; returns the result.
 FitResult fit_one(const std::filesystem::path& video_dir, const std::string& category_override,
                   const Common& common, ModelCache& cache, Rasterizer& rasterizer) {
@@ -295,9 +336,7 @@ FitResult fit_one(const std::filesystem::path& video_dir, const std::string& cat
       for (auto it = paths.rbegin(); it != paths.rend(); ++it) std::filesystem::remove(*it, ec);
     }
   } cleanup{made};
-  SearchOptions options = common.search;
-  options.weights = common.config.for_category(video.category);
-  apply_weight_overrides(options.weights, common.weight_overrides);
+  SearchOptions options = search_options(common, video.category);
   options.progress = make_progress(common.verbosity, video.name);
   options.stop = stop_flag();
   FitResult result = fit_video(video, cache.get(video.category), rasterizer, options);
@@ -413,7 +452,7 @@ int cmd_batch(const std::vector<std::string>& argv) {
   std::unique_ptr<Rasterizer> rasterizer = make_rasterizer(common.backend, common.device);
   StopGuard guard;
   std::vector<std::string> failures;
-  std::size_t done = 0, skipped = 0, mine = 0;
+  std::size_t done = 0, skipped = 0, mine = 0, other_settings = 0;
   const std::size_t mine_total = (videos.size() + shards - 1 - shard) / shards;
   // Stopped by a signal: the finished results stay, and --resume goes on from there.
   auto stop_here = [&] {
@@ -431,10 +470,19 @@ int cmd_batch(const std::vector<std::string>& argv) {
     const std::filesystem::path result_path = common.out / dir.filename() / "result.json";
     if (args.has("resume") && std::filesystem::exists(result_path)) {
       try {
-        // A readable result of this video (not a copied or renamed folder's) is finished;
-        // its settings are not compared: a new OUT_DIR for new settings.
-        if (read_result(result_path).video == dir.filename().string()) {
+        // A readable result of this video (not a copied or renamed folder's) is finished,
+        // whatever its settings: a new OUT_DIR for new settings.
+        const FitResult finished = read_result(result_path);
+        if (finished.video == dir.filename().string()) {
           ++skipped;
+          // Kept whatever its settings; a run with other settings says so (the first few).
+          const std::string difference = settings_difference(
+              finished.settings_json, options_settings_json(search_options(common, category)));
+          if (!difference.empty() && ++other_settings <= 3)
+            std::fprintf(stderr,
+                         "hoifit batch: --resume keeps %s, fitted with other settings (%s); "
+                         "give a new --out for new settings\n",
+                         result_path.string().c_str(), difference.c_str());
           continue;
         }
       } catch (const Error&) {
@@ -457,8 +505,10 @@ int cmd_batch(const std::vector<std::string>& argv) {
       std::fprintf(stderr, "hoifit batch: %s: FAILED: %s\n", dir.string().c_str(), e.what());
     }
   }
-  std::printf("batch: %zu videos in this shard, %zu fitted, %zu already done, %zu failed\n", mine,
-              done, skipped, failures.size());
+  const std::string kept =
+      other_settings == 0 ? "" : " (" + std::to_string(other_settings) + " with other settings)";
+  std::printf("batch: %zu videos in this shard, %zu fitted, %zu already done%s, %zu failed\n", mine,
+              done, skipped, kept.c_str(), failures.size());
   for (const std::string& failure : failures) std::printf("  failed: %s\n", failure.c_str());
   return failures.empty() ? 0 : 1;
 }

@@ -10,6 +10,8 @@
 #include <nlohmann/json.hpp>
 #include <numbers>
 #include <numeric>
+#include <tuple>
+#include <utility>
 
 #include "core/chain.hpp"
 #include "hoifit/adam.hpp"
@@ -398,9 +400,16 @@ std::vector<std::size_t> rank_combinations(const std::vector<Combination>& combo
   return order;
 }
 
-// result.json's settings: everything that chose this result besides the inputs.
-std::string settings_json(const SearchOptions& options, const FitProblem& problem,
-                          const std::string& window_how, double fx) {
+// The blur's annealing: from iteration begin to end (options.anneal_begin/end of the
+// iterations).
+std::pair<uint32_t, uint32_t> anneal_iterations(const SearchOptions& options) {
+  const auto begin = uint32_t(std::lround(options.anneal_begin * options.iterations));
+  return {begin, std::max(begin, uint32_t(std::lround(options.anneal_end * options.iterations)))};
+}
+
+}  // namespace
+
+std::string options_settings_json(const SearchOptions& options) {
   nlohmann::json settings;
   nlohmann::json weights = nlohmann::json::object();
   for (const WeightField& field : kWeightFields) {
@@ -408,9 +417,9 @@ std::string settings_json(const SearchOptions& options, const FitProblem& proble
   }
   settings["weights"] = weights;
   settings["sigma"] = options.sigma;
-  settings["sigma_final"] = problem.sigma_final;
-  settings["sigma_anneal_iterations"] = {problem.anneal_begin, problem.anneal_end};
-  settings["mask_size"] = problem.mask_size;
+  const auto [anneal_begin, anneal_end] = anneal_iterations(options);
+  settings["sigma_anneal_iterations"] = {anneal_begin, anneal_end};
+  if (options.mask_size != 0) settings["mask_size"] = options.mask_size;
   settings["iterations"] = options.iterations;
   settings["lr"] = options.lr;
   settings["init"] = kInitNames[size_t(options.init)];
@@ -418,9 +427,21 @@ std::string settings_json(const SearchOptions& options, const FitProblem& proble
   settings["motion"] = kMotionNames[options.motion_steps ? 1 : 0];
   settings["ground"] = kGroundNames[size_t(options.ground)];
   settings["window"] = kWindowNames[size_t(options.window)];
-  settings["window_how"] = window_how;
   settings["depth"] = kDepthNames[size_t(options.depth)];
   settings["rescan_at"] = options.rescan_at;
+  return settings.dump();
+}
+
+namespace {
+
+// result.json's settings: everything that chose this result besides the inputs (those of
+// the options, options_settings_json, and those the video decided).
+std::string settings_json(const SearchOptions& options, const FitProblem& problem,
+                          const std::string& window_how, double fx) {
+  nlohmann::json settings = nlohmann::json::parse(options_settings_json(options));
+  settings["sigma_final"] = problem.sigma_final;
+  settings["mask_size"] = problem.mask_size;
+  settings["window_how"] = window_how;
   settings["focal_px"] = fx;
   settings["hoifit_version"] = "0.1.0";
   return settings.dump();
@@ -563,9 +584,7 @@ FitResult fit_video(const Video& input_video, const Models& all_models, Rasteriz
     const double half = 0.5 * double(problem.mask_size);
     problem.sigma_final = std::min(options.sigma, options.sigma_final_px2 / (half * half));
   }
-  problem.anneal_begin = uint32_t(std::lround(options.anneal_begin * options.iterations));
-  problem.anneal_end = std::max(problem.anneal_begin,
-                                uint32_t(std::lround(options.anneal_end * options.iterations)));
+  std::tie(problem.anneal_begin, problem.anneal_end) = anneal_iterations(options);
 
   std::vector<Combination> combos = make_combinations(models, video.category, options);
   const std::size_t C = combos.size();
