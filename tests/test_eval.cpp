@@ -437,6 +437,55 @@ TEST_F(EvalFolder, FailuresAreCountedAndListed) {
   EXPECT_TRUE(test::message_has(e.notes[1], {"b009-0001", "no video 'b009-0001'"}));
 }
 
+// Results fitted with different settings are noted, one line per setting (the per-video
+// ones aside), with how many results have each value and which; results alike are not.
+TEST(EvalSettings, DifferentSettingsAreNotedOnePerSetting) {
+  auto video = [](const std::string& name, const std::string& settings) {
+    VideoEvaluation v;
+    v.video = name;
+    v.settings_json = settings;
+    return v;
+  };
+  const std::string a = R"({"iterations": 200, "weights": {"facing": 0.5, "mask": 80},)"
+                        R"( "device": "cpu", "focal_px": 1000, "window_how": "x"})";
+  const std::string b = R"({"iterations": 100, "weights": {"facing": 0.5, "mask": 80},)"
+                        R"( "device": "lavapipe", "focal_px": 1200, "window_how": "y"})";
+  const std::string c = R"({"iterations": 200, "weights": {"facing": 0.25, "mask": 80},)"
+                        R"( "backend": "vulkan"})";
+  // Alike but for a per-video setting, or a result not read (""): nothing to note.
+  std::string a2 = a;
+  a2.replace(a2.find("1000"), 4, "1500");
+  EXPECT_TRUE(settings_notes({video("v1", a), video("v2", a2), video("v3", "")}).empty());
+
+  const std::vector<std::string> notes = settings_notes(
+      {video("v1", a), video("v2", b), video("v3", a), video("v4", c), video("v5", a)});
+  ASSERT_EQ(notes.size(), 3u);
+  EXPECT_TRUE(test::message_has(notes[0], {"different settings: backend \"vulkan\" (1: v4), "
+                                           "absent (4: v1, v2, v3, ...)"}))
+      << notes[0];
+  EXPECT_TRUE(test::message_has(notes[1], {"iterations 100 (1: v2), 200 (4: v1, v3, v4, ...)"}))
+      << notes[1];
+  EXPECT_TRUE(
+      test::message_has(notes[2], {"weights.facing 0.25 (1: v4), 0.5 (4: v1, v2, v3, ...)"}))
+      << notes[2];
+}
+
+TEST_F(EvalFolder, DifferentSettingsAreNotedInTheReport) {
+  FitResult r = read_result(out_ / "b001-0001" / "result.json");
+  r.settings_json = R"({"iterations": 100})";
+  put_result(out_ / "b001-0001" / "result.json", r);
+  r = read_result(out_ / "b001-0002" / "result.json");
+  r.settings_json = R"({"iterations": 200})";
+  put_result(out_ / "b001-0002" / "result.json", r);
+  const Evaluation e = evaluate_results(out_, data_);
+  const std::string line =
+      "the results were fitted with different settings: iterations 100 (1: b001-0001), 200 (1: "
+      "b001-0002), absent (2: b001-0005, b108-0001)";
+  EXPECT_NE(std::find(e.notes.begin(), e.notes.end(), line), e.notes.end())
+      << ::testing::PrintToString(e.notes);
+  EXPECT_NE(format_markdown(e, false).find("- " + line + "\n"), std::string::npos);
+}
+
 TEST_F(EvalFolder, BadFoldersAreBadInput) {
   EXPECT_TRUE(test::throws_bad_input_with([&] { evaluate_results(out_, dir_.path() / "nowhere"); },
                                           {"nowhere", "no such directory"}));

@@ -116,6 +116,7 @@ struct VideoEvaluation {
   std::uint32_t part = 0, gt_part = 0;
   std::string motion_unit;  // the category's: "deg" / "cm"
   VideoMetrics metrics;     // meaningful when !failed()
+  std::string settings_json;  // the result's "settings" (dumped) when it was read, else ""
 };
 
 // Error means over a set of videos; nullopt when the set is empty.
@@ -140,7 +141,8 @@ struct Evaluation {
   std::vector<VideoEvaluation> videos;      // category by category (table order), natural order
   std::vector<CategorySummary> categories;  // table order; only categories that have videos
   CategorySummary average;                  // mean of the category rows (see the top)
-  std::vector<std::string> notes;           // what was ignored, one line each
+  // What was ignored, and the settings that differ between the results (one line each).
+  std::vector<std::string> notes;
 };
 
 // The categories in the row order of the paper's Table 2: dishwasher, washingmachine,
@@ -157,10 +159,16 @@ VideoEvaluation evaluate_video_folder(const std::filesystem::path& out_dir,
                                       const std::filesystem::path& video_dir,
                                       const std::string& category);
 
+// One line per setting whose value is not the same in every result read (the per-video
+// ones aside: window_how, focal_px, sigma_final, device; weights one by one): each value,
+// how many results have it and up to three of their videos, e.g. "the results were fitted
+// with different settings: iterations 100 (2: b001-0001, b001-0002), 200 (1: b003-0001)".
+std::vector<std::string> settings_notes(const std::vector<VideoEvaluation>& videos);
+
 // Evaluates every video DATA_ROOT/<category>/<video>/ (category a kCategories name; other
 // folders are noted and ignored) against OUT_DIR/<video>/result.json; folders of OUT_DIR with
-// a result.json but no such video are noted. Throws Error (BadInput) when OUT_DIR or
-// DATA_ROOT is not a readable directory or DATA_ROOT has no category folder.
+// a result.json but no such video are noted, and so are settings_notes. Throws Error (BadInput)
+// when OUT_DIR or DATA_ROOT is not a readable directory or DATA_ROOT has no category folder.
 Evaluation evaluate_results(const std::filesystem::path& out_dir,
                             const std::filesystem::path& data_root);
 

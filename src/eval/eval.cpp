@@ -7,6 +7,7 @@
 #include <cstdio>
 #include <limits>
 #include <map>
+#include <nlohmann/json.hpp>
 #include <numbers>
 #include <set>
 #include <system_error>
@@ -150,6 +151,7 @@ VideoEvaluation evaluate_one(const fs::path& out_dir, const fs::path& video_dir,
     result = read_result(ev.result_path);
     ev.cad_id = result->cad_id;
     ev.part = result->part;
+    ev.settings_json = result->settings_json;
   } catch (const Error& e) {
     result_error = e.what();
   }
@@ -340,6 +342,53 @@ Evaluation summarise(std::vector<VideoEvaluation> videos) {
   return out;
 }
 
+std::vector<std::string> settings_notes(const std::vector<VideoEvaluation>& videos) {
+  static const std::set<std::string> kPerVideo = {"window_how", "focal_px", "sigma_final",
+                                                  "device"};
+  // setting -> value (dumped; "absent") -> the videos with it, in the videos' order.
+  std::map<std::string, std::map<std::string, std::vector<std::string>>> values;
+  std::vector<std::map<std::string, std::string>> read;
+  std::vector<const VideoEvaluation*> owners;
+  for (const VideoEvaluation& v : videos) {
+    if (v.settings_json.empty()) continue;
+    const nlohmann::json settings = nlohmann::json::parse(v.settings_json, nullptr, false);
+    if (!settings.is_object()) continue;
+    std::map<std::string, std::string> flat;
+    for (const auto& [key, value] : settings.items()) {
+      if (kPerVideo.count(key)) continue;
+      if (value.is_object()) {
+        for (const auto& [inner, x] : value.items()) flat[key + "." + inner] = x.dump();
+      } else {
+        flat[key] = value.dump();
+      }
+    }
+    read.push_back(std::move(flat));
+    owners.push_back(&v);
+  }
+  for (const auto& flat : read)
+    for (const auto& [key, value] : flat) values[key];
+  for (std::size_t i = 0; i < read.size(); ++i)
+    for (auto& [key, by_value] : values) {
+      const auto it = read[i].find(key);
+      by_value[it == read[i].end() ? "absent" : it->second].push_back(owners[i]->video);
+    }
+  std::vector<std::string> notes;
+  for (const auto& [key, by_value] : values) {
+    if (by_value.size() < 2) continue;
+    std::string line = "the results were fitted with different settings: " + key;
+    bool first = true;
+    for (const auto& [value, names] : by_value) {
+      line += std::string(first ? " " : ", ") + value + " (" + std::to_string(names.size()) + ": ";
+      for (std::size_t n = 0; n < names.size() && n < 3; ++n)
+        line += (n > 0 ? ", " : "") + names[n];
+      line += std::string(names.size() > 3 ? ", ..." : "") + ")";
+      first = false;
+    }
+    notes.push_back(line);
+  }
+  return notes;
+}
+
 VideoEvaluation evaluate_video_folder(const fs::path& out_dir, const fs::path& video_dir,
                                       const std::string& category) {
   return evaluate_one(out_dir, video_dir, category);
@@ -390,6 +439,7 @@ Evaluation evaluate_results(const fs::path& out_dir, const fs::path& data_root) 
     }
   }
 
+  for (std::string& note : settings_notes(videos)) notes.push_back(std::move(note));
   Evaluation evaluation = summarise(std::move(videos));
   evaluation.out_dir = out_dir;
   evaluation.data_root = data_root;
