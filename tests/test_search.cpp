@@ -592,6 +592,27 @@ TEST(SearchDeterminism, SameInputSameOutputBitForBit) {
   EXPECT_EQ(a.part_motion, b.part_motion);
 }
 
+// The CPU path's result does not depend on how many threads run it (each band and each
+// reduction is summed in a fixed order): one thread and three give the same bits, so a fit
+// on a laptop and on a many-core server agree.
+TEST(SearchDeterminism, SameBitsWhateverTheThreadCount) {
+  SynthVideo s("laptop", SynthPreset::D3d, 5, 3);
+  SearchOptions o = quick_options(32, 8);
+  FitResult r[2];
+  for (int i = 0; i < 2; ++i) {
+    o.threads = i == 0 ? 1 : 3;
+    auto cpu = make_cpu_rasterizer(o.threads);
+    r[i] = fit_video(s.video, s.models, *cpu, o);
+  }
+  EXPECT_EQ(r[0].energy, r[1].energy);
+  EXPECT_EQ(r[0].translation_cm, r[1].translation_cm);
+  EXPECT_EQ(r[0].part_motion, r[1].part_motion);
+  ASSERT_EQ(r[0].combinations.size(), r[1].combinations.size());
+  ASSERT_GT(r[0].combinations.size(), 1u);
+  for (std::size_t c = 0; c < r[0].combinations.size(); ++c)
+    EXPECT_EQ(r[0].combinations[c].selection_energy, r[1].combinations[c].selection_energy) << c;
+}
+
 // The inferred window is the change between two states of the object. A 32 x 32 mask whose
 // square (side 8) grows by 2 pixels at frames 6 to 10 and is still before and after; the
 // palms on the square's edge. The frames whose mask differs from both states are 6-9; widened
