@@ -39,9 +39,13 @@
 #          --wrap "build/hoifit eval OUT_DIR --data DATA_ROOT --compare paper"
 #
 # A task's exit status is hoifit batch's: 0, 1 when some of its videos failed (each is
-# named in the task's log, hoifit-<job>_<task>.out), 2 for bad arguments, 143 when Slurm
-# stopped it (SIGTERM at the time limit or on scancel: it stops after the current
-# iteration, writes nothing partial and says how many videos are done; resubmit the task).
+# named in the task's log, hoifit-<job>_<task>.out), 2 for bad arguments. Stopped by
+# SIGTERM (scancel, or --signal below), hoifit batch stops after its current iteration,
+# writes nothing partial, says how many videos are done and ends by the signal (status
+# 143); resubmit the task. Slurm's own SIGTERM at the time limit is followed by SIGKILL
+# after KillWait (30 s by default), which an iteration of a long video on the CPU may
+# outlast, so `--signal=B:TERM@120` asks for it 2 minutes before the limit (B: the batch
+# shell, which is hoifit itself after the exec below).
 #
 #SBATCH --job-name=hoifit
 #SBATCH --array=0-9
@@ -49,6 +53,7 @@
 #SBATCH --mem=16G
 #SBATCH --time=08:00:00
 #SBATCH --output=hoifit-%A_%a.out
+#SBATCH --signal=B:TERM@120
 set -euo pipefail
 
 if [ $# -lt 3 ]; then

@@ -439,34 +439,44 @@ TEST_F(EvalFolder, FailuresAreCountedAndListed) {
 
 // Results fitted with different settings are noted, one line per setting (the per-video
 // ones aside), with how many results have each value and which; results alike are not.
+// Weights are compared within a category (the config's are per category).
 TEST(EvalSettings, DifferentSettingsAreNotedOnePerSetting) {
-  auto video = [](const std::string& name, const std::string& settings) {
+  auto video = [](const std::string& name, const std::string& settings,
+                  const std::string& category = "laptop") {
     VideoEvaluation v;
     v.video = name;
+    v.category = category;
     v.settings_json = settings;
     return v;
   };
-  const std::string a = R"({"iterations": 200, "weights": {"facing": 0.5, "mask": 80},)"
-                        R"( "device": "cpu", "focal_px": 1000, "window_how": "x"})";
+  const std::string a =
+      R"({"iterations": 200, "weights": {"facing": 0.5, "mask": 80},)"
+      R"( "device": "cpu", "focal_px": 1000, "window_how": "x", "mask_size": 256})";
   const std::string b = R"({"iterations": 100, "weights": {"facing": 0.5, "mask": 80},)"
                         R"( "device": "lavapipe", "focal_px": 1200, "window_how": "y"})";
   const std::string c = R"({"iterations": 200, "weights": {"facing": 0.25, "mask": 80},)"
                         R"( "backend": "vulkan"})";
-  // Alike but for a per-video setting, or a result not read (""): nothing to note.
+  // Alike but for per-video settings, or a result not read (""), or weights that differ
+  // between categories: nothing to note.
   std::string a2 = a;
   a2.replace(a2.find("1000"), 4, "1500");
+  a2.replace(a2.find("256"), 3, "128");
   EXPECT_TRUE(settings_notes({video("v1", a), video("v2", a2), video("v3", "")}).empty());
+  std::string a3 = a;
+  a3.replace(a3.find("0.5"), 3, "0.1");
+  EXPECT_TRUE(settings_notes({video("v1", a), video("v2", a3, "oven")}).empty());
 
-  const std::vector<std::string> notes = settings_notes(
-      {video("v1", a), video("v2", b), video("v3", a), video("v4", c), video("v5", a)});
-  ASSERT_EQ(notes.size(), 3u);
+  const std::vector<std::string> notes =
+      settings_notes({video("v1", a), video("v2", b), video("v3", a), video("v4", c),
+                      video("v5", a), video("v6", a3, "oven")});
+  ASSERT_EQ(notes.size(), 3u) << ::testing::PrintToString(notes);
   EXPECT_TRUE(test::message_has(notes[0], {"different settings: backend \"vulkan\" (1: v4), "
-                                           "absent (4: v1, v2, v3, ...)"}))
+                                           "absent (5: v1, v2, v3, ...)"}))
       << notes[0];
-  EXPECT_TRUE(test::message_has(notes[1], {"iterations 100 (1: v2), 200 (4: v1, v3, v4, ...)"}))
+  EXPECT_TRUE(test::message_has(notes[1], {"iterations 100 (1: v2), 200 (5: v1, v3, v4, ...)"}))
       << notes[1];
-  EXPECT_TRUE(
-      test::message_has(notes[2], {"weights.facing 0.25 (1: v4), 0.5 (4: v1, v2, v3, ...)"}))
+  EXPECT_TRUE(test::message_has(
+      notes[2], {"weights.facing of laptop 0.25 (1: v4), 0.5 (4: v1, v2, v3, ...)"}))
       << notes[2];
 }
 

@@ -55,11 +55,12 @@ struct Launch {
   fs::path cwd;
   Strings env;
   fs::path out, err;
-  bool ignore_sigint = false;  // started with SIGINT ignored (as `nohup` or `cmd &` would)
+  bool ignore_sigint = false;  // started with SIGINT ignored (as `cmd &` in a script is)
 };
 
 struct Outcome {
-  int exit_code = -1;  // -1 when a signal ended it
+  int exit_code = -1;   // -1 when a signal ended it
+  int term_signal = 0;  // the signal that ended it, 0 when it exited
   std::string out, err;
 };
 
@@ -126,6 +127,7 @@ class Child {
       if (done == pid_) {
         pid_ = -1;
         if (WIFEXITED(status)) r.exit_code = WEXITSTATUS(status);
+        if (WIFSIGNALED(status)) r.term_signal = WTERMSIG(status);
       } else if (done < 0 && errno != EINTR) {
         pid_ = -1;
       } else if (std::chrono::steady_clock::now() > deadline) {
@@ -225,7 +227,9 @@ void start_and_wait_for_iterations(Child& child) {
 }
 
 // `sig` once the search is iterating: "stop after the current iteration, write nothing
-// partial, exit 128 + sig" (130 for SIGINT, 143 for SIGTERM, Slurm's at a time limit).
+// partial, say so, then end by the same signal" (the shell's 130 for SIGINT, 143 for
+// SIGTERM, Slurm's at a time limit; ending by the signal, not exit(130), lets a shell loop
+// around hoifit stop too).
 // `out` must hold `expected` afterwards (nothing, by default).
 Outcome expect_signal_stops(const Strings& args, const fs::path& out, const fs::path& logs,
                             int sig = SIGINT, const Strings& expected = {}) {
@@ -237,7 +241,7 @@ Outcome expect_signal_stops(const Strings& args, const fs::path& out, const fs::
   if (::testing::Test::HasFatalFailure()) return {};
   EXPECT_TRUE(child.send(sig));
   const Outcome r = child.wait();
-  EXPECT_EQ(r.exit_code, 128 + sig) << r.err;
+  EXPECT_EQ(r.term_signal, sig) << "exit " << r.exit_code << ": " << r.err;
   const std::string name = sig == SIGINT ? "SIGINT" : "SIGTERM";
   EXPECT_TRUE(contains(r.err, "stopping after the current step")) << r.err;
   EXPECT_TRUE(contains(r.err, "interrupted by " + name + "; nothing partial was written")) << r.err;
@@ -292,8 +296,8 @@ TEST(HardeningSigint, BatchStopsOnSigtermWithStatus143AndSaysHowToGoOn) {
   EXPECT_EQ(slurp(out / first.filename() / "result.json"), result);
 }
 
-// A SIGINT ignored when hoifit starts (nohup; `cmd &` in a script) stays ignored: the fit
-// goes on to its end and writes its result.
+// A SIGINT ignored when hoifit starts (`cmd &` in a non-interactive shell) stays ignored:
+// the fit goes on to its end and writes its result.
 TEST(HardeningSigint, SigintIgnoredAtStartStaysIgnored) {
   TempDir dir;
   const TinyData data(dir.path() / "data");
@@ -312,10 +316,11 @@ TEST(HardeningSigint, SigintIgnoredAtStartStaysIgnored) {
   EXPECT_TRUE(fs::is_regular_file(out / data.video.filename() / "result.json"));
 }
 
-// SIGINT while render waits for ffmpeg (a stand-in on PATH that records its pid and
-// sleeps a minute; ffmpeg runs in its own process group, which a terminal's Ctrl-C does not
-// reach): ffmpeg is killed at once, hoifit exits 130, and the output folder is left as it
-// was (here: not made at all), no staging folder in it.
+// SIGINT while render waits for ffmpeg (a stand-in on PATH: a wrapper script whose child,
+// a minute's sleep in the background, records its pid; ffmpeg runs in its own process
+// group, which a terminal's Ctrl-C does not reach): ffmpeg's whole group is killed at once,
+// the child too, hoifit ends by SIGINT, and the output folder is left as it was (here: not
+// made at all), no staging folder in it.
 TEST(HardeningSigint, RenderKillsFfmpegAndLeavesNothing) {
   TempDir dir;
   const TinyData data(dir.path() / "data");
@@ -324,18 +329,19 @@ TEST(HardeningSigint, RenderKillsFfmpegAndLeavesNothing) {
       run(concat({"fit", data.video.string(), "--out", fits.string(), "--quiet"}, data.quick("3")),
           dir.path());
   ASSERT_EQ(fitted.exit_code, 0) << fitted.err;
-  const fs::path bin = dir.path() / "bin", pid_file = dir.path() / "ffmpeg.pid";
+  const fs::path bin = dir.path() / "bin", pid_file = dir.path() / "sleep.pid";
   fs::create_directories(bin);
   {
     std::ofstream script(bin / "ffmpeg");
-    script << "#!/bin/sh\necho $$ > '" << pid_file.string() << ".tmp'\nmv '" << pid_file.string()
-           << ".tmp' '" << pid_file.string() << "'\nexec sleep 60\n";
+    script << "#!/bin/sh\nsleep 60 &\necho $! > '" << pid_file.string() << ".tmp'\nmv '"
+           << pid_file.string() << ".tmp' '" << pid_file.string() << "'\nwait\n";
   }
   fs::permissions(bin / "ffmpeg", fs::perms::owner_all);
   Launch how;
   how.out = dir.path() / "stdout.txt";
   how.err = dir.path() / "stderr.txt";
-  how.env = {"PATH=" + bin.string() + ":" + std::string(std::getenv("PATH"))};
+  const char* path = std::getenv("PATH");
+  how.env = {"PATH=" + bin.string() + ":" + (path != nullptr ? path : "/usr/bin:/bin")};
   Child child({"render", (fits / data.video.filename()).string(), "--video", data.video.string(),
                "--cad", data.cad.string(), "--out", pictures.string()},
               how);
@@ -343,24 +349,31 @@ TEST(HardeningSigint, RenderKillsFfmpegAndLeavesNothing) {
   for (int i = 0; i < 6000 && !fs::exists(pid_file); ++i)
     std::this_thread::sleep_for(std::chrono::milliseconds(20));
   ASSERT_TRUE(fs::exists(pid_file)) << child.err_so_far();
-  const pid_t ffmpeg = pid_t(std::stol(slurp(pid_file)));
+  const pid_t sleeper = pid_t(std::stol(slurp(pid_file)));
   const auto sent = std::chrono::steady_clock::now();
   EXPECT_TRUE(child.send(SIGINT));
   const Outcome r = child.wait(std::chrono::seconds(30));
   const double seconds =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - sent).count();
-  EXPECT_EQ(r.exit_code, 130) << r.err;
+  EXPECT_EQ(r.term_signal, SIGINT) << "exit " << r.exit_code << ": " << r.err;
   EXPECT_LT(seconds, 20.0) << "ffmpeg was not killed: the render waited for it";
   EXPECT_TRUE(contains(r.err, "interrupted by SIGINT; nothing partial was written")) << r.err;
   EXPECT_EQ(entries_under(pictures), Strings{});
   EXPECT_FALSE(fs::exists(pictures)) << "the folder render made is removed again";
-  EXPECT_EQ(::kill(ffmpeg, 0), -1) << "ffmpeg " << ffmpeg << " still runs";
-  ::kill(ffmpeg, SIGKILL);  // should it still run
+  // The wrapper's child, killed with the group (a zombie until init reaps it: give it a
+  // moment, then it must be gone).
+  bool gone = false;
+  for (int i = 0; i < 250 && !gone; ++i) {
+    gone = ::kill(sleeper, 0) != 0;
+    if (!gone) std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  }
+  EXPECT_TRUE(gone) << "ffmpeg's child " << sleeper << " still runs";
+  if (!gone) ::kill(sleeper, SIGKILL);
 }
 
-// SIGINT while synth writes a dataset: it stops before its next video, exit 130, and what
-// it wrote is whole (every video folder it left reads as a usable video); no temporary
-// file or folder is left.
+// SIGINT while synth writes a dataset: it stops before its next video, says the dataset is
+// incomplete, ends by SIGINT, and what it wrote is whole (every video folder it left reads
+// as a usable video); no temporary file or folder is left.
 TEST(HardeningSigint, SynthStopsBetweenVideosLeavingWholeOnes) {
   TempDir dir;
   const fs::path out = dir.path() / "synth";
@@ -376,8 +389,9 @@ TEST(HardeningSigint, SynthStopsBetweenVideosLeavingWholeOnes) {
     std::this_thread::sleep_for(std::chrono::milliseconds(10));
   EXPECT_TRUE(child.send(SIGINT));
   const Outcome r = child.wait();
-  EXPECT_EQ(r.exit_code, 130) << r.err;
+  EXPECT_EQ(r.term_signal, SIGINT) << "exit " << r.exit_code << ": " << r.err;
   EXPECT_TRUE(contains(r.err, "interrupted by SIGINT; nothing partial was written")) << r.err;
+  EXPECT_TRUE(contains(r.err, "the dataset is not complete")) << r.err;
   std::size_t videos = 0;
   fs::create_directories(dir.path() / "inspect");
   for (const std::string& entry : entries_under(out)) {

@@ -1,8 +1,8 @@
 // The cluster and benchmark scripts run the way a user runs them, on tiny synthetic data:
 // scripts/slurm-batch.sh with the variables Slurm sets for a job array's task (there is no
-// Slurm here: the script reads only those variables), and scripts/bench-accuracy.sh's
-// quickest run, with its exit status when a fit fails. Every run is a few seconds (4-frame
-// clean videos, 32 px masks, 3 iterations, the CPU backend).
+// Slurm here: the script reads only those variables) on 4-frame clean videos, and
+// scripts/bench-accuracy.sh's quickest run (one d3d video of its own), with its exit status
+// when a fit fails. Every run is a few seconds (32 px masks, 3 iterations, the CPU backend).
 #include <gtest/gtest.h>
 #include <sys/wait.h>
 
@@ -52,7 +52,8 @@ ScriptRun run_script(const std::string& script, const std::vector<std::string>& 
   std::string command =
       "env -u SLURM_ARRAY_TASK_ID -u SLURM_ARRAY_TASK_COUNT -u "
       "SLURM_ARRAY_TASK_MIN -u SLURM_ARRAY_TASK_MAX -u SLURM_ARRAY_TASK_STEP "
-      "-u SHARDS -u SLURM_CPUS_PER_TASK HOIFIT=" +
+      "-u SHARDS -u SLURM_CPUS_PER_TASK -u HOIFIT_FAULT -u HOIFIT_DEVICE -u HOIFIT_BACKEND "
+      "-u BASH_ENV HOIFIT=" +
       q(std::string(HOIFIT_BINARY));
   for (const std::string& v : variables) command += " " + q(v);
   command += " bash " + q(fs::path(HOIFIT_SOURCE_DIR) / "scripts" / script);

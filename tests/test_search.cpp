@@ -593,14 +593,15 @@ TEST(SearchDeterminism, SameInputSameOutputBitForBit) {
 }
 
 // The CPU path's result does not depend on how many threads run it (each band and each
-// reduction is summed in a fixed order): one thread and three give the same bits, so a fit
-// on a laptop and on a many-core server agree.
+// reduction is summed in a fixed order): one thread and twelve (more than the 8 per chunk
+// that change the chunking, over 64 px masks' 4 bands) give the same bits, so a fit on a
+// laptop and on a many-core server agree.
 TEST(SearchDeterminism, SameBitsWhateverTheThreadCount) {
   SynthVideo s("laptop", SynthPreset::D3d, 5, 3);
-  SearchOptions o = quick_options(32, 8);
+  SearchOptions o = quick_options(64, 6);
   FitResult r[2];
   for (int i = 0; i < 2; ++i) {
-    o.threads = i == 0 ? 1 : 3;
+    o.threads = i == 0 ? 1 : 12;
     auto cpu = make_cpu_rasterizer(o.threads);
     r[i] = fit_video(s.video, s.models, *cpu, o);
   }

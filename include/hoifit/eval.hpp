@@ -160,9 +160,11 @@ VideoEvaluation evaluate_video_folder(const std::filesystem::path& out_dir,
                                       const std::string& category);
 
 // One line per setting whose value is not the same in every result read (the per-video
-// ones aside: window_how, focal_px, sigma_final, device; weights one by one): each value,
-// how many results have it and up to three of their videos, e.g. "the results were fitted
-// with different settings: iterations 100 (2: b001-0001, b001-0002), 200 (1: b003-0001)".
+// ones aside: window_how, focal_px, sigma_final, mask_size, device; weights one by one and
+// within a category, since the config's weights are per category): each value, how many
+// results have it and up to three of their videos, e.g. "the results were fitted with
+// different settings: iterations 100 (2: b001-0001, b001-0002), 200 (1: b003-0001)" or
+// "... weights.facing of laptop 0.25 (1: b003-0002), 0.5 (2: b003-0001, b003-0003)".
 std::vector<std::string> settings_notes(const std::vector<VideoEvaluation>& videos);
 
 // Evaluates every video DATA_ROOT/<category>/<video>/ (category a kCategories name; other

@@ -43,8 +43,11 @@
 //                "reference", "ground": "heels" | "reference", "window": "auto" | "gt",
 //                "window_how": "..", "depth": "contact" | "reference", "rescan_at": 0.4
 //                (the motion rescan's fraction of the iterations; 0: off), "focal_px": ..,
-//                "hoifit_version": "0.1.0", "backend": "cpu" | "vulkan", "device": ".."
-//                (the last two written by hoifit fit/batch, as the top-level keys)}
+//                "hoifit_version": "0.1.0", "mask_size_requested": 0 (--mask-size; 0: the
+//                video's own), "sigma_final_px2": 0.05 (--sigma-final), "only_model",
+//                "only_part", "only_hand": --model, --part, --hand (null: all searched),
+//                "backend": "cpu" | "vulkan", "device": ".." (the last two written by
+//                hoifit fit/batch, as the top-level keys)}
 #pragma once
 #include <array>
 #include <cstdint>

@@ -149,10 +149,11 @@ FitResult fit_video(const Video& video,
                     Rasterizer& rasterizer, const SearchOptions& options);
 
 // The part of result.json's "settings" that the options alone decide, whatever the video
-// (a JSON object, dumped): weights, sigma, lr, iterations, the modes (init, selection,
-// motion, ground, window, depth), rescan_at, sigma_anneal_iterations, and mask_size when
-// options.mask_size is set. fit_video's settings hold these keys with these values; batch
-// --resume compares a finished result's with them.
+// (a JSON object, dumped): weights, sigma, sigma_final_px2, lr, iterations, the modes (init,
+// selection, motion, ground, window, depth), rescan_at, sigma_anneal_iterations,
+// mask_size_requested (0: the video's own) and the search's restrictions only_model,
+// only_part, only_hand (null: all). fit_video's settings hold these keys with these values;
+// batch --resume compares a finished result's with them.
 std::string options_settings_json(const SearchOptions& options);
 
 // The reference's initial size guess for a model (cm per unit extent).

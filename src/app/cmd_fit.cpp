@@ -89,8 +89,8 @@ on; the exit status is then non-zero.
   --shard I/N       only the videos whose index (0-based, in sorted order) modulo N is I
   --resume          skip videos whose result.json exists and reads back as this video's,
                     whatever its settings (one fitted with other weights, iterations,
-                    modes or mask size is named, and counted at the end: use a new
-                    OUT_DIR for new settings)
+                    modes, mask size or --model/--part/--hand is named, and counted at
+                    the end: use a new OUT_DIR for new settings)
   and every option of `hoifit fit` except --category.
 )";
 

@@ -44,7 +44,16 @@ int cmd_synth(const std::vector<std::string>& argv) {
   options.seed = uint64_t(args.integer("seed", 1, 0, 9007199254740991L));
   StopGuard guard;
   options.stop = stop_flag();
-  const std::size_t written = write_synth_dataset(out, options);
+  std::size_t written = 0;
+  try {
+    written = write_synth_dataset(out, options);
+  } catch (const Error& e) {
+    if (e.kind() == ErrorKind::Interrupted)
+      std::fprintf(stderr,
+                   "hoifit synth: stopped: the videos written so far are whole, but the dataset "
+                   "is not complete (run the same command again)\n");
+    throw;
+  }
   std::printf("wrote %zu videos to %s\n", written, (out / "videos").string().c_str());
   return 0;
 }

@@ -61,7 +61,11 @@ int main(int argc, char** argv) {
     std::fprintf(stderr, "hoifit: unknown command '%s'\n%s", command.c_str(), kUsage);
     return 2;
   } catch (const hoifit::Error& e) {
-    if (e.kind() == hoifit::ErrorKind::Interrupted) return hoifit::app::report_interrupted(command);
+    if (e.kind() == hoifit::ErrorKind::Interrupted) {
+      const int status = hoifit::app::report_interrupted(command);
+      hoifit::app::end_by_stop_signal();  // as the signal would have, for the shell
+      return status;
+    }
     std::fprintf(stderr, "hoifit %s: %s\n", command.c_str(), e.what());
     return e.exit_status();
   } catch (const std::bad_alloc&) {

@@ -2,11 +2,14 @@
 // and SIGTERM (kill, and Slurm's scancel and time limit) set stop_flag() instead of ending
 // the process: the search stops after its current iteration, batch after its current
 // video's iteration, render before its next picture or at once while ffmpeg runs (killing
-// it); whatever was interrupted leaves nothing partial behind (its temporary files are
-// removed) and main() exits with 128 + the signal's number (130, 143) after saying so. The
-// first signal prints one line saying it is stopping; a second one ends the process at once
-// (the signal's default action), for when the current step takes too long. A signal the
-// process was started with ignored (nohup, `cmd &` in a script) stays ignored.
+// it), synth before its next video; whatever was interrupted leaves nothing partial behind
+// (its temporary files are removed; synth's finished videos stay, each whole). main() then
+// says so and ends the process by the same signal (end_by_stop_signal: the shell sees 130
+// or 143, and a shell loop running hoifit stops too, as it would had hoifit died at once).
+// The first signal prints one line saying it is stopping; a second one ends the process at
+// once (the signal's default action), for when the current step takes too long. A signal
+// the process was started with ignored (SIGINT for `cmd &` in a non-interactive shell, or
+// `trap '' TERM`) stays ignored.
 #pragma once
 #include <atomic>
 #include <string>
@@ -28,8 +31,11 @@ const std::atomic<bool>* stop_flag();
 int stop_signal();
 
 // For main(): prints "hoifit COMMAND: interrupted by SIG...; nothing partial was written"
-// (and `detail` on a second line when given) and returns the exit status, 128 + the signal
-// (130 when no signal is known).
-int report_interrupted(const std::string& command, const std::string& detail = "");
+// and returns the exit status, 128 + the signal (130 when no signal is known).
+int report_interrupted(const std::string& command);
+
+// For main(), after report_interrupted: ends the process by the signal that set the flag,
+// with its default action (stdout and stderr flushed first); returns when there was none.
+void end_by_stop_signal();
 
 }  // namespace hoifit::app

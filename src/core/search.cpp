@@ -419,7 +419,13 @@ std::string options_settings_json(const SearchOptions& options) {
   settings["sigma"] = options.sigma;
   const auto [anneal_begin, anneal_end] = anneal_iterations(options);
   settings["sigma_anneal_iterations"] = {anneal_begin, anneal_end};
-  if (options.mask_size != 0) settings["mask_size"] = options.mask_size;
+  settings["mask_size_requested"] = options.mask_size;  // 0: the video's own
+  settings["sigma_final_px2"] = options.sigma_final_px2;
+  // The search's restrictions (null: all).
+  settings["only_model"] = options.model_id ? nlohmann::json(*options.model_id) : nlohmann::json();
+  settings["only_part"] = options.part ? nlohmann::json(*options.part) : nlohmann::json();
+  settings["only_hand"] =
+      options.hand ? nlohmann::json(hand_name(*options.hand)) : nlohmann::json();
   settings["iterations"] = options.iterations;
   settings["lr"] = options.lr;
   settings["init"] = kInitNames[size_t(options.init)];

@@ -343,8 +343,10 @@ Evaluation summarise(std::vector<VideoEvaluation> videos) {
 }
 
 std::vector<std::string> settings_notes(const std::vector<VideoEvaluation>& videos) {
+  // Decided per video (mask_size: the video's own unless mask_size_requested), or by the
+  // device's name.
   static const std::set<std::string> kPerVideo = {"window_how", "focal_px", "sigma_final",
-                                                  "device"};
+                                                  "mask_size", "device"};
   // setting -> value (dumped; "absent") -> the videos with it, in the videos' order.
   std::map<std::string, std::map<std::string, std::vector<std::string>>> values;
   std::vector<std::map<std::string, std::string>> read;
@@ -357,7 +359,9 @@ std::vector<std::string> settings_notes(const std::vector<VideoEvaluation>& vide
     for (const auto& [key, value] : settings.items()) {
       if (kPerVideo.count(key)) continue;
       if (value.is_object()) {
-        for (const auto& [inner, x] : value.items()) flat[key + "." + inner] = x.dump();
+        // Weights are per category (the config's sections): compared within one.
+        const std::string of = key == "weights" ? " of " + v.category : "";
+        for (const auto& [inner, x] : value.items()) flat[key + "." + inner + of] = x.dump();
       } else {
         flat[key] = value.dump();
       }
@@ -369,6 +373,9 @@ std::vector<std::string> settings_notes(const std::vector<VideoEvaluation>& vide
     for (const auto& [key, value] : flat) values[key];
   for (std::size_t i = 0; i < read.size(); ++i)
     for (auto& [key, by_value] : values) {
+      // A category's weights against that category's results only.
+      const std::string of = " of " + owners[i]->category;
+      if (key.rfind("weights.", 0) == 0 && !key.ends_with(of)) continue;
       const auto it = read[i].find(key);
       by_value[it == read[i].end() ? "absent" : it->second].push_back(owners[i]->video);
     }

@@ -695,6 +695,9 @@ std::string encode_video(const fs::path& out_dir, const RenderOptions& options, 
   try {
     // libx264 where ffmpeg has it, else its built-in MPEG-4 encoder.
     for (const char* codec : {"libx264", "mpeg4"}) {
+      // A stop request (the signal may have reached ffmpeg too and ended it) is not
+      // worth another encoder.
+      if (options.stop != nullptr && options.stop->load()) throw interrupted_error();
       bool retry = true;
       outcome = run_program({ffmpeg->string(),
                              "-nostdin",
