@@ -365,6 +365,14 @@ TEST(PoseDevice, SplitAcrossSubmissionsGivesTheSameBits) {
   EXPECT_EQ(a.submissions, 1u);
   EXPECT_EQ(b.submissions, 3u);
   expect_bit_identical(a, b);
+  // The CPU path renders its items a chunk at a time (its memory bound) alike.
+  const std::unique_ptr<Rasterizer> cpu = make_cpu_rasterizer(2);
+  cpu->set_scene(cs.scene);
+  const PosedResult c = cpu->render_posed(cs.posed_items, cs.maps, kCamera, whole);
+  const PosedResult d = cpu->render_posed(cs.posed_items, cs.maps, kCamera, split);
+  EXPECT_EQ(c.submissions, 1u);
+  EXPECT_EQ(d.submissions, 3u);
+  expect_bit_identical(c, d);
 }
 
 TEST(PoseDevice, NonFiniteMapsPoisonOnlyTheirItem) {
@@ -408,6 +416,13 @@ TEST(PoseDevice, CallsWithoutPosingDataAreBadInput) {
     EXPECT_TRUE(test::throws_bad_input_with(
         [&] { backend->render_posed(cs.posed_items, short_maps, kCamera, RasterOptions{}); },
         {std::string_view(last), "maps", std::string_view(past)}));
+    // Two items on the same maps (their per-part sums would overwrite each other).
+    std::vector<PosedItem> shared = cs.posed_items;
+    ASSERT_GE(shared.size(), 2u);
+    shared[1].map_offset = shared[0].map_offset;
+    EXPECT_TRUE(test::throws_bad_input_with(
+        [&] { backend->render_posed(shared, cs.maps, kCamera, RasterOptions{}); },
+        {"items 0 and 1 share maps", "their gradients are written, not added"}));
     std::array<double, 4> bad_camera = kCamera;
     bad_camera[2] = std::numeric_limits<double>::infinity();
     EXPECT_TRUE(test::throws_bad_input_with(

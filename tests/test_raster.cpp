@@ -524,6 +524,9 @@ TEST(RasterValidation, BadScenesAndCallsAreRefused) {
     it.model = 1;
     refused(it, {"item 0", "model 1 not in the scene"});
     refused(item_at(1, 8, 8), {"item 0", "vertices 1..4 past the 3 given"});
+    // Two items on the same vertices (their gradients would overwrite each other).
+    EXPECT_TRUE(throws_bad_input_with([&] { r->render({item_at(0, 8, 8), item_at(0, 8, 8)}, v, {}); },
+                                      {"items 0 and 1 share vertices 0..3", "not added"}));
     it = item_at(0, 8, 8);
     it.K[0] = -1;
     refused(it, {"item 0", "focal lengths must be positive"});

@@ -94,7 +94,7 @@ struct PosedResult {
   std::vector<PartSums> parts;    // at the items' map offsets (the maps' layout)
   std::vector<float> silhouette;  // as RasterResult
   uint64_t pairs = 0, pairs_within = 0;
-  uint32_t bin_regrows = 0, submissions = 0;
+  uint32_t bin_regrows = 0, submissions = 0;  // submissions: the CPU path's chunks
 };
 
 struct RasterOptions {
@@ -103,7 +103,8 @@ struct RasterOptions {
   bool gradients = true;    // compute dE/dV
   bool silhouette = false;  // return S (tests, pictures, debugging)
   // Vulkan: at most this many items per submission (0: as many as the device limits and
-  // the memory budget allow). For tests of the splitting and for tuning.
+  // the memory budget allow); the CPU posed path: at most this many items per chunk (0: up
+  // to 2^21 posed vertices each). For tests of the splitting and for tuning.
   uint32_t max_items_per_submission = 0;
 };
 
@@ -157,14 +158,15 @@ std::unique_ptr<Rasterizer> make_cpu_rasterizer(unsigned threads = 0);
 // there is no usable Vulkan device.
 std::unique_ptr<Rasterizer> make_vulkan_rasterizer(int device = -1);
 
-// Checks a call against the scene: model/mask indices, vertex ranges, positive finite
-// intrinsics, finite weights, a positive finite sigma. Throws hoifit::Error(BadInput).
+// Checks a call against the scene: model/mask indices, vertex ranges (within the array, and
+// no two items on the same vertices), positive finite intrinsics, finite weights, a positive
+// finite sigma. Throws hoifit::Error(BadInput).
 // (Non-finite vertices are not an error: see RasterResult.)
 void validate_raster_call(const RasterScene& scene, const std::vector<RasterItem>& items,
                           const std::vector<float>& vertices, const RasterOptions& options);
 void validate_raster_scene(const RasterScene& scene);
 // The same for render_posed: also that each item's model has rest vertices and parts, its
-// maps lie within `maps`, and the sum camera is finite.
+// maps lie within `maps` (no two items on the same maps), and the sum camera is finite.
 void validate_posed_call(const RasterScene& scene, const std::vector<PosedItem>& items,
                          const std::vector<AffineMap>& maps,
                          const std::array<double, 4>& sum_camera, const RasterOptions& options);

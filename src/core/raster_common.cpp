@@ -1,7 +1,10 @@
 // Checks and constants shared by both renderer backends.
+#include <algorithm>
 #include <cmath>
 #include <limits>
 #include <string>
+#include <tuple>
+#include <vector>
 
 #include "core/raster_common.hpp"
 #include "hoifit/error.hpp"
@@ -66,6 +69,27 @@ void validate_raster_scene(const RasterScene& scene) {
   }
 }
 
+namespace {
+
+// Items must not share vertices (maps, on the posed path): each item's vertex gradients
+// (per-part sums) are written, not added, by the thread that renders it, so two items on
+// one range would race and only one's would survive. `ranges` are (begin, end, item).
+void require_disjoint(std::vector<std::tuple<size_t, size_t, size_t>> ranges, const char* what) {
+  std::sort(ranges.begin(), ranges.end());
+  for (size_t r = 1; r < ranges.size(); ++r) {
+    const auto& [begin, end, item] = ranges[r];
+    const auto& [previous_begin, previous_end, previous_item] = ranges[r - 1];
+    if (begin < previous_end && begin < end && previous_begin < previous_end)
+      throw bad_input("renderer: items " + std::to_string(std::min(item, previous_item)) +
+                      " and " + std::to_string(std::max(item, previous_item)) + " share " +
+                      what + " " + std::to_string(begin) + ".." +
+                      std::to_string(std::min(end, previous_end)) +
+                      " (each item needs its own: their gradients are written, not added)");
+  }
+}
+
+}  // namespace
+
 void validate_posed_call(const RasterScene& scene, const std::vector<PosedItem>& items,
                          const std::vector<AffineMap>& maps,
                          const std::array<double, 4>& sum_camera, const RasterOptions& options) {
@@ -94,6 +118,12 @@ void validate_posed_call(const RasterScene& scene, const std::vector<PosedItem>&
       throw bad_input(name + ": focal lengths must be positive");
     if (!std::isfinite(it.weight)) throw bad_input(name + ": non-finite weight");
   }
+  std::vector<std::tuple<size_t, size_t, size_t>> ranges;
+  ranges.reserve(items.size());
+  for (size_t i = 0; i < items.size(); ++i)
+    ranges.emplace_back(items[i].map_offset,
+                        size_t(items[i].map_offset) + scene.models[items[i].model].part_count(), i);
+  require_disjoint(std::move(ranges), "maps");
 }
 
 void validate_raster_call(const RasterScene& scene, const std::vector<RasterItem>& items,
@@ -122,6 +152,13 @@ void validate_raster_call(const RasterScene& scene, const std::vector<RasterItem
       throw bad_input(name + ": focal lengths must be positive");
     if (!std::isfinite(it.weight)) throw bad_input(name + ": non-finite weight");
   }
+  std::vector<std::tuple<size_t, size_t, size_t>> ranges;
+  ranges.reserve(items.size());
+  for (size_t i = 0; i < items.size(); ++i)
+    ranges.emplace_back(items[i].vertex_offset,
+                        size_t(items[i].vertex_offset) + scene.models[items[i].model].vertex_count,
+                        i);
+  require_disjoint(std::move(ranges), "vertices");
 }
 
 ModelAdjacency build_adjacency(const RasterModel& model) {

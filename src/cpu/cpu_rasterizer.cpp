@@ -56,35 +56,70 @@ class CpuRasterizer final : public Rasterizer {
                            const RasterOptions& options) override {
     if (!scene_) throw internal_error("renderer: render_posed() before set_scene()");
     validate_posed_call(*scene_, items, maps, sum_camera, options);
-    // Items as the core renders them: vertices at consecutive offsets.
-    std::vector<RasterItem> raster_items(items.size());
-    uint32_t vertex_count = 0;
-    for (size_t i = 0; i < items.size(); ++i) {
-      const PosedItem& it = items[i];
-      raster_items[i] = RasterItem{it.model, it.mask, vertex_count, it.weight, it.K};
-      vertex_count += scene_->models[it.model].vertex_count;
-    }
-    std::vector<float> vertices(size_t(vertex_count) * 3);
-    pool_.parallel_for(items.size(), [&](size_t i) {
-      float* out = vertices.data() + 3 * size_t(raster_items[i].vertex_offset);
-      for_each_vertex<float>(items[i], maps, [&](uint32_t, uint32_t v, const glm::vec3& posed,
-                                                 const glm::vec3&) {
-        for (int c = 0; c < 3; ++c) out[3 * v + c] = posed[c];
-      });
-    });
-    cpu::SoftOutput<float> r =
-        core_.render(raster_items, vertices.data(), vertices.size(), options);
-
     PosedResult out;
-    out.energy = std::move(r.energy);
-    out.silhouette = std::move(r.silhouette);
-    out.pairs = r.pairs;
-    out.pairs_within = r.pairs_within;
+    out.energy.reserve(items.size());
     out.parts.assign(maps.size(), PartSums{});
     const glm::dvec4 camera(sum_camera[0], sum_camera[1], sum_camera[2], sum_camera[3]);
     const bool gradients = options.gradients && options.loss != LossKind::None;
     const std::vector<uint8_t> finite = finite_posed_items(items, maps, *scene_, true);
-    pool_.parallel_for(items.size(), [&](size_t i) {
+    // The items a chunk at a time (at most kChunkVertices posed vertices, 24 bytes each with
+    // their gradients), so that memory does not grow with the batch (all combinations x all
+    // frames in one call); items are independent, so the bits do not depend on the chunks.
+    for (size_t begin = 0; begin < items.size();) {
+      size_t end = begin;
+      size_t chunk_vertices = 0;
+      while (end < items.size()) {
+        const size_t n = scene_->models[items[end].model].vertex_count;
+        if (end > begin && (chunk_vertices + n > kChunkVertices ||
+                            (options.max_items_per_submission != 0 &&
+                             end - begin >= options.max_items_per_submission)))
+          break;
+        chunk_vertices += n;
+        ++end;
+      }
+      render_posed_chunk(items, begin, end, chunk_vertices, maps, camera, gradients, finite,
+                         options, out);
+      begin = end;
+    }
+    return out;
+  }
+
+ private:
+  static constexpr size_t kChunkVertices = size_t(1) << 21;
+
+  // render_posed of items [begin, end), `vertex_count` vertices in all: appends their
+  // energies (and silhouettes) to `out` and writes their part sums.
+  void render_posed_chunk(const std::vector<PosedItem>& items, size_t begin, size_t end,
+                          size_t vertex_count, const std::vector<AffineMap>& maps,
+                          const glm::dvec4& camera, bool gradients,
+                          const std::vector<uint8_t>& finite, const RasterOptions& options,
+                          PosedResult& out) {
+    // Items as the core renders them: vertices at consecutive offsets.
+    std::vector<RasterItem> raster_items(end - begin);
+    uint32_t offset = 0;
+    for (size_t i = begin; i < end; ++i) {
+      const PosedItem& it = items[i];
+      raster_items[i - begin] = RasterItem{it.model, it.mask, offset, it.weight, it.K};
+      offset += scene_->models[it.model].vertex_count;
+    }
+    std::vector<float> vertices(vertex_count * 3);
+    pool_.parallel_for(end - begin, [&](size_t j) {
+      float* posed_out = vertices.data() + 3 * size_t(raster_items[j].vertex_offset);
+      for_each_vertex<float>(items[begin + j], maps,
+                             [&](uint32_t, uint32_t v, const glm::vec3& posed, const glm::vec3&) {
+                               for (int c = 0; c < 3; ++c) posed_out[3 * v + c] = posed[c];
+                             });
+    });
+    cpu::SoftOutput<float> r =
+        core_.render(raster_items, vertices.data(), vertices.size(), options);
+    const size_t first = out.energy.size();
+    out.energy.insert(out.energy.end(), r.energy.begin(), r.energy.end());
+    out.silhouette.insert(out.silhouette.end(), r.silhouette.begin(), r.silhouette.end());
+    out.pairs += r.pairs;
+    out.pairs_within += r.pairs_within;
+    ++out.submissions;
+    pool_.parallel_for(end - begin, [&](size_t j) {
+      const size_t i = begin + j;
       const PosedItem& it = items[i];
       const RasterModel& model = scene_->models[it.model];
       std::vector<kernels::d::PartSums> sums(model.part_count(), kernels::d::part_sums_zero());
@@ -93,7 +128,7 @@ class CpuRasterizer final : public Rasterizer {
                                             const glm::dvec3& rest) {
         glm::dvec3 g(0.0);
         if (gradients) {
-          const float* gv = r.grad.data() + 3 * (size_t(raster_items[i].vertex_offset) + v);
+          const float* gv = r.grad.data() + 3 * (size_t(raster_items[j].vertex_offset) + v);
           g = glm::dvec3(gv[0], gv[1], gv[2]);
         }
         kernels::d::part_sums_add_vertex(sums[part], compensation[part], rest, posed, g, camera);
@@ -102,7 +137,7 @@ class CpuRasterizer final : public Rasterizer {
         out.parts[it.map_offset + k] =
             to_part_sums(kernels::d::part_sums_finish(sums[k], compensation[k]));
       if (!finite[i]) {
-        out.energy[i] = std::numeric_limits<float>::quiet_NaN();
+        out.energy[first + j] = std::numeric_limits<float>::quiet_NaN();
         for (uint32_t k = 0; k < model.part_count(); ++k) {
           PartSums& p = out.parts[it.map_offset + k];
           for (AffineMap* m : {&p.grad, &p.du, &p.dv})
@@ -111,10 +146,8 @@ class CpuRasterizer final : public Rasterizer {
         }
       }
     });
-    return out;
   }
 
- private:
   void check(const std::vector<RasterItem>& items, const std::vector<float>& vertices,
              const RasterOptions& options) const {
     if (!scene_) throw internal_error("renderer: render() before set_scene()");
