@@ -8,7 +8,10 @@
 //   - output parameters: OUT(T) name, INOUT(T) name;
 //   - PRECISE before a declaration keeps the GLSL compiler from reassociating or fusing
 //     the operations that compute it (GLSL's `precise`; nothing in C++, which does not
-//     reassociate without -ffast-math);
+//     reassociate without -ffast-math, but GCC does fuse a*b+c into one FMA where the
+//     target has it unless -ffp-contract=off, which only the posing's file sets: so the
+//     CPU backend's kernels agree with the shaders to rounding, not bit for bit, and its
+//     own results are bit-identical within one binary);
 //   - every function is declared KERNEL (nothing in GLSL; forced inlining in C++, so that
 //     the CPU backend's pixel loops vectorise);
 //   - only functions both sides have: dot, min, max, clamp, abs, exp, sqrt, floor, ceil.

@@ -8,8 +8,12 @@
 // (2 / min(W, H))^2.
 
 // Faces with a vertex at z <= Z_EPS, or with twice-area <= AREA_EPS (NDC^2), are skipped;
-// so are faces with a projected coordinate beyond MAX_PIXEL (or not finite), where float
-// distances are meaningless anyway (a vertex a hair in front of the camera plane).
+// so are faces with a projected coordinate beyond MAX_PIXEL (or not finite: a vertex a hair
+// in front of the camera plane). Below that, a face with a far vertex is kept, but its
+// float distances lose accuracy as the vertex goes farther: in a review's probe (a 256 px
+// mask, one vertex off screen) the two backends' S parted by 3e-4 with the vertex 1e5 px
+// away and 5e-3 at 9e5 px, against ~1e-6 for faces in view; an object in front of the
+// camera keeps its vertices within a few image sizes of it.
 const real Z_EPS = real(1e-8);
 const real AREA_EPS = real(1e-8);
 const real MAX_PIXEL = real(1e6);

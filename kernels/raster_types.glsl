@@ -30,7 +30,7 @@ struct RasterParams {
   real inv_sigma;      // 1 / sigma
   real blur2;          // blur radius on the squared distance: sigma * ln(1/1e-4 - 1)
   real ndc_scale2;     // (2 / min(width, height))^2: pixel^2 -> NDC^2
-  real blur_pixels;    // sqrt(blur2 / ndc_scale2) + 1: conservative box expansion (pixels)
+  real blur_pixels;    // sqrt(blur2 / ndc_scale2) + 0.02: conservative box expansion (pixels)
   uint loss;           // LOSS_*
   uint flags;          // FLAG_*
 };

@@ -17,7 +17,8 @@ RasterConstants raster_constants(uint32_t width, uint32_t height, float sigma) {
   double half = 0.5 * std::min(width, height);
   c.ndc_scale2 = static_cast<float>(1.0 / (half * half));
   // The boxes only cull (the exact d <= blur2 test decides); the margin covers float
-  // rounding of pixel coordinates up to the 16384-pixel limit (ulp 0.002).
+  // rounding of pixel coordinates within 16384 pixels (ulp 0.002). A box side beyond
+  // that lies off the image (masks are at most 16384 a side) and is clamped to it.
   c.blur_pixels = static_cast<float>(std::sqrt(static_cast<double>(c.blur2)) * half + 0.02);
   return c;
 }
