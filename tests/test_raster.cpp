@@ -527,6 +527,8 @@ TEST(RasterValidation, BadScenesAndCallsAreRefused) {
     // Two items on the same vertices (their gradients would overwrite each other).
     EXPECT_TRUE(throws_bad_input_with([&] { r->render({item_at(0, 8, 8), item_at(0, 8, 8)}, v, {}); },
                                       {"items 0 and 1 share vertices 0..3", "not added"}));
+    // Without gradients they may (the pictures' hard renders draw one mesh twice).
+    EXPECT_NO_THROW(r->render_hard({item_at(0, 8, 8), item_at(0, 8, 8)}, v));
     it = item_at(0, 8, 8);
     it.K[0] = -1;
     refused(it, {"item 0", "focal lengths must be positive"});

@@ -158,9 +158,9 @@ std::unique_ptr<Rasterizer> make_cpu_rasterizer(unsigned threads = 0);
 // there is no usable Vulkan device.
 std::unique_ptr<Rasterizer> make_vulkan_rasterizer(int device = -1);
 
-// Checks a call against the scene: model/mask indices, vertex ranges (within the array, and
-// no two items on the same vertices), positive finite intrinsics, finite weights, a positive
-// finite sigma. Throws hoifit::Error(BadInput).
+// Checks a call against the scene: model/mask indices, vertex ranges (within the array, and,
+// when gradients are asked for, no two items on the same vertices), positive finite
+// intrinsics, finite weights, a positive finite sigma. Throws hoifit::Error(BadInput).
 // (Non-finite vertices are not an error: see RasterResult.)
 void validate_raster_call(const RasterScene& scene, const std::vector<RasterItem>& items,
                           const std::vector<float>& vertices, const RasterOptions& options);

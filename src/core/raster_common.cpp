@@ -153,6 +153,8 @@ void validate_raster_call(const RasterScene& scene, const std::vector<RasterItem
       throw bad_input(name + ": focal lengths must be positive");
     if (!std::isfinite(it.weight)) throw bad_input(name + ": non-finite weight");
   }
+  // Without gradients (silhouettes, hard renders) items may share vertices.
+  if (!options.gradients || loss == LossKind::None) return;
   std::vector<std::tuple<size_t, size_t, size_t>> ranges;
   ranges.reserve(items.size());
   for (size_t i = 0; i < items.size(); ++i)
