@@ -205,6 +205,57 @@ TEST(RasterBinning, EqualsBruteForce) {
   }
 }
 
+// Faces that cross the image's border (an object cut by the frame, as in real videos) and
+// faces reaching far beyond it (scaled 4x and 40x about the optical axis, half of the items
+// also moved sideways by half their depth): binned = brute force, in double and in float.
+TEST(RasterBinning, EqualsBruteForceAcrossTheBorder) {
+  const uint32_t W = 48, H = 40;
+  for (double scale : {4.0, 40.0}) {
+    SCOPED_TRACE(scale);
+    SmallCase c = small_case(W, H, 4, 9);
+    const size_t per_item = c.vertices.size() / c.items.size();
+    for (size_t k = 0; k < c.vertices.size(); k += 3) {
+      const double z = c.vertices[k + 2];
+      c.vertices[k] *= scale;
+      c.vertices[k + 1] *= scale;
+      if ((k / per_item) % 2 == 1) c.vertices[k] += 0.5 * z;
+    }
+    RasterOptions o;
+    o.silhouette = true;
+    cpu::SoftRasterCpu<double> d(2);
+    d.set_scene(c.scene);
+    const auto binned = d.render(c.items, c.vertices.data(), c.vertices.size(), o);
+    const auto brute = d.render_brute_force(c.items, c.vertices.data(), o);
+    EXPECT_LE(max_abs_diff(binned.silhouette, brute.silhouette), 1e-6);
+    EXPECT_LE(relative_l2(binned.grad, brute.grad), 1e-6);
+    for (size_t i = 0; i < c.items.size(); ++i)
+      EXPECT_NEAR(binned.energy[i], brute.energy[i], 1e-6 * std::abs(brute.energy[i]));
+    // The faces do cross the border: some border pixel covered, and (at 4x) some not.
+    std::size_t border_covered = 0, uncovered = 0;
+    for (size_t i = 0; i < c.items.size(); ++i)
+      for (uint32_t y = 0; y < H; ++y)
+        for (uint32_t x = 0; x < W; ++x) {
+          const double v = brute.silhouette[i * W * H + size_t(y) * W + x];
+          if ((x == 0 || y == 0 || x == W - 1 || y == H - 1) && v > 0.5) ++border_covered;
+          if (v < 0.5) ++uncovered;
+        }
+    EXPECT_GT(border_covered, 0u);
+    if (scale == 4.0) {
+      EXPECT_GT(uncovered, 0u);
+    }
+
+    const std::vector<float> vf = to_float(c.vertices);
+    cpu::SoftRasterCpu<float> f(2);
+    f.set_scene(c.scene);
+    const auto fb = f.render(c.items, vf.data(), vf.size(), o);
+    const auto ff = f.render_brute_force(c.items, vf.data(), o);
+    EXPECT_LE(max_abs_diff(fb.silhouette, ff.silhouette), 1e-4);
+    EXPECT_LE(relative_l2(fb.grad, ff.grad), 1e-3);
+    for (size_t i = 0; i < c.items.size(); ++i)
+      EXPECT_NEAR(fb.energy[i], ff.energy[i], 1e-5 * std::abs(ff.energy[i]));
+  }
+}
+
 std::vector<std::unique_ptr<Rasterizer>> both_backends() {
   std::vector<std::unique_ptr<Rasterizer>> v;
   v.push_back(make_cpu_rasterizer());

@@ -141,7 +141,7 @@ struct Work {
   std::vector<uint32_t> face_slot_start;  // faces + 1
   std::vector<uint32_t> face_slots;       // a face's bin slots, tile row-major
   std::vector<R> slot_grad;               // 6 per bin slot: d/d(p0, p1, p2)
-  std::vector<R> tile_energy;
+  std::vector<double> tile_energy;        // summed in double whatever R (16 rows x W terms each)
   std::vector<uint64_t> tile_pairs;
   std::vector<uint64_t> tile_within;
   bool finite = true;
@@ -241,7 +241,7 @@ struct SoftRasterCpu<R>::Impl {
         }
     }
     w.slot_grad.resize(size_t(entries) * 6);
-    w.tile_energy.assign(tiles, R(0));
+    w.tile_energy.assign(tiles, 0.0);
     w.tile_pairs.assign(tiles, 0);
     w.tile_within.assign(tiles, 0);
   }
@@ -401,7 +401,7 @@ struct SoftRasterCpu<R>::Impl {
     for (int l = 0; l < kLanes; ++l) within += uint64_t(within_lane[l]);
     const float* mask = loss != kernels::abi::LOSS_NONE ? scene->masks[it.mask].data() : nullptr;
     const R scale = R(it.weight) / (R(scene->width) * R(scene->height));
-    R energy = 0;
+    double energy = 0;  // in double: a band's 16 x W float terms would lose ~1e-5 of it
     for (int y = y0; y <= y1; ++y) {
       R* trow = T + (y - y0) * stride;
       R* grow = g + (y - y0) * stride;
@@ -410,7 +410,7 @@ struct SoftRasterCpu<R>::Impl {
         const R S = R(1) - trow[x];
         if (mask) {
           R dloss;
-          energy += pixel_loss(S, R(mask[size_t(y) * width + x]), loss, dloss);
+          energy += double(pixel_loss(S, R(mask[size_t(y) * width + x]), loss, dloss));
           grow[x] = dloss * scale * trow[x];
         }
         if (silhouette) silhouette[size_t(y) * width + x] = float(S);
@@ -486,9 +486,9 @@ struct SoftRasterCpu<R>::Impl {
                    bool has_loss, R& energy, R* grad) {
     const RasterModel& model = scene->models[it.model];
     const R scale = R(it.weight) / (R(scene->width) * R(scene->height));
-    R e = 0;
-    for (R te : w.tile_energy) e += te;
-    energy = has_loss ? e * scale : R(0);
+    double e = 0;
+    for (double te : w.tile_energy) e += te;
+    energy = has_loss ? R(e) * scale : R(0);
     const size_t nv = model.vertex_count;
     if (!w.finite) {
       energy = std::numeric_limits<R>::quiet_NaN();
@@ -603,7 +603,7 @@ SoftOutput<R> SoftRasterCpu<R>::render_brute_force(const std::vector<RasterItem>
     }
     std::vector<V2> vgrad(model.vertex_count, V2(0));
     const R scale = R(it.weight) / R(pixels);
-    R energy = 0;
+    double energy = 0;
     for (uint32_t y = 0; y < scene.height; ++y)
       for (uint32_t x = 0; x < scene.width; ++x) {
         const V2 p(R(x) + R(0.5), R(y) + R(0.5));
@@ -622,7 +622,8 @@ SoftOutput<R> SoftRasterCpu<R>::render_brute_force(const std::vector<RasterItem>
         out.silhouette[i * pixels + size_t(y) * scene.width + x] = float(S);
         if (loss == kernels::abi::LOSS_NONE) continue;
         R dloss;
-        energy += pixel_loss(S, R(scene.masks[it.mask][size_t(y) * scene.width + x]), loss, dloss);
+        energy += double(
+            pixel_loss(S, R(scene.masks[it.mask][size_t(y) * scene.width + x]), loss, dloss));
         const R gp = dloss * scale * T;
         if (gp == R(0)) continue;
         for (size_t f = 0; f < valid.size(); ++f) {
@@ -638,7 +639,7 @@ SoftOutput<R> SoftRasterCpu<R>::render_brute_force(const std::vector<RasterItem>
                                 vgrad[t[1]], vgrad[t[2]]);
         }
       }
-    out.energy[i] = loss == kernels::abi::LOSS_NONE ? R(0) : energy * scale;
+    out.energy[i] = loss == kernels::abi::LOSS_NONE ? R(0) : R(energy) * scale;
     for (size_t k = 0; k < vgrad.size(); ++k) {
       if (vgrad[k] == V2(0)) continue;
       const V3 g3 = projection_grad(V3(v[3 * k], v[3 * k + 1], v[3 * k + 2]), K, vgrad[k]);
