@@ -186,6 +186,23 @@ TEST(RasterGradient, MaskLossMatchesFiniteDifferencesSharp) {
 }
 TEST(RasterGradient, MseMatchesFiniteDifferences) { check_gradient_fd(LossKind::Mse, 1e-3f); }
 
+// The binned render of `c` in R against the brute-force one: S within s_tol, the gradient
+// within g_tol (relative L2), energies within e_tol (relative). Returns the brute force.
+template <class R>
+cpu::SoftOutput<R> expect_binned_equals_brute(const SmallCase& c, const std::vector<R>& v,
+                                              const RasterOptions& o, double s_tol, double g_tol,
+                                              double e_tol) {
+  cpu::SoftRasterCpu<R> d(2);
+  d.set_scene(c.scene);
+  const auto binned = d.render(c.items, v.data(), v.size(), o);
+  auto brute = d.render_brute_force(c.items, v.data(), o);
+  EXPECT_LE(max_abs_diff(binned.silhouette, brute.silhouette), s_tol);
+  EXPECT_LE(relative_l2(binned.grad, brute.grad), g_tol);
+  for (size_t i = 0; i < c.items.size(); ++i)
+    EXPECT_NEAR(binned.energy[i], brute.energy[i], e_tol * std::abs(brute.energy[i]));
+  return brute;
+}
+
 TEST(RasterBinning, EqualsBruteForce) {
   for (uint32_t W : {37u, 64u}) {
     SmallCase c = small_case(W, 45, 4, 5);
@@ -193,14 +210,7 @@ TEST(RasterBinning, EqualsBruteForce) {
       RasterOptions o;
       o.sigma = sigma;
       o.silhouette = true;
-      cpu::SoftRasterCpu<double> d(2);
-      d.set_scene(c.scene);
-      const auto binned = d.render(c.items, c.vertices.data(), c.vertices.size(), o);
-      const auto brute = d.render_brute_force(c.items, c.vertices.data(), o);
-      EXPECT_LE(max_abs_diff(binned.silhouette, brute.silhouette), 1e-6);
-      EXPECT_LE(relative_l2(binned.grad, brute.grad), 1e-6);
-      for (size_t i = 0; i < c.items.size(); ++i)
-        EXPECT_NEAR(binned.energy[i], brute.energy[i], 1e-6 * std::abs(brute.energy[i]));
+      expect_binned_equals_brute(c, c.vertices, o, 1e-6, 1e-6, 1e-6);
     }
   }
 }
@@ -222,14 +232,7 @@ TEST(RasterBinning, EqualsBruteForceAcrossTheBorder) {
     }
     RasterOptions o;
     o.silhouette = true;
-    cpu::SoftRasterCpu<double> d(2);
-    d.set_scene(c.scene);
-    const auto binned = d.render(c.items, c.vertices.data(), c.vertices.size(), o);
-    const auto brute = d.render_brute_force(c.items, c.vertices.data(), o);
-    EXPECT_LE(max_abs_diff(binned.silhouette, brute.silhouette), 1e-6);
-    EXPECT_LE(relative_l2(binned.grad, brute.grad), 1e-6);
-    for (size_t i = 0; i < c.items.size(); ++i)
-      EXPECT_NEAR(binned.energy[i], brute.energy[i], 1e-6 * std::abs(brute.energy[i]));
+    const auto brute = expect_binned_equals_brute(c, c.vertices, o, 1e-6, 1e-6, 1e-6);
     // The faces do cross the border: some border pixel covered, and (at 4x) some not.
     std::size_t border_covered = 0, uncovered = 0;
     for (size_t i = 0; i < c.items.size(); ++i)
@@ -244,15 +247,7 @@ TEST(RasterBinning, EqualsBruteForceAcrossTheBorder) {
       EXPECT_GT(uncovered, 0u);
     }
 
-    const std::vector<float> vf = to_float(c.vertices);
-    cpu::SoftRasterCpu<float> f(2);
-    f.set_scene(c.scene);
-    const auto fb = f.render(c.items, vf.data(), vf.size(), o);
-    const auto ff = f.render_brute_force(c.items, vf.data(), o);
-    EXPECT_LE(max_abs_diff(fb.silhouette, ff.silhouette), 1e-4);
-    EXPECT_LE(relative_l2(fb.grad, ff.grad), 1e-3);
-    for (size_t i = 0; i < c.items.size(); ++i)
-      EXPECT_NEAR(fb.energy[i], ff.energy[i], 1e-5 * std::abs(ff.energy[i]));
+    expect_binned_equals_brute(c, to_float(c.vertices), o, 1e-4, 1e-3, 1e-5);
   }
 }
 
