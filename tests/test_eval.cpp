@@ -488,9 +488,11 @@ TEST_F(EvalFolder, DifferentSettingsAreNotedInTheReport) {
   r.settings_json = R"({"iterations": 200})";
   put_result(out_ / "b001-0002" / "result.json", r);
   const Evaluation e = evaluate_results(out_, data_);
+  // b001-0005 (a result without ground truth) counts; b108-0001's result is another video's
+  // and does not.
   const std::string line =
       "the results were fitted with different settings: iterations 100 (1: b001-0001), 200 (1: "
-      "b001-0002), absent (2: b001-0005, b108-0001)";
+      "b001-0002), absent (1: b001-0005)";
   EXPECT_NE(std::find(e.notes.begin(), e.notes.end(), line), e.notes.end())
       << ::testing::PrintToString(e.notes);
   EXPECT_NE(format_markdown(e, false).find("- " + line + "\n"), std::string::npos);

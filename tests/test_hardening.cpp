@@ -55,7 +55,9 @@ struct Launch {
   fs::path cwd;
   Strings env;
   fs::path out, err;
-  bool ignore_sigint = false;  // started with SIGINT ignored (as `cmd &` in a script is)
+  // A signal started ignored (0: none), as SIGINT is for `cmd &` in a script and SIGTERM
+  // under some job runners and nohup-like wrappers.
+  int ignored = 0;
 };
 
 struct Outcome {
@@ -88,14 +90,14 @@ class Child {
     argv_c.push_back(nullptr);
     env_c.push_back(nullptr);
     const std::string out = how_.out.string(), err = how_.err.string(), cwd = how_.cwd.string();
-    const bool ignore_sigint = how_.ignore_sigint;
+    const int ignored = how_.ignored;
     pid_ = ::fork();
     if (pid_ == 0) {  // only async-signal-safe calls from here on
       sigset_t none;
       sigemptyset(&none);
       sigprocmask(SIG_SETMASK, &none, nullptr);
-      ::signal(SIGINT, ignore_sigint ? SIG_IGN : SIG_DFL);
-      ::signal(SIGTERM, SIG_DFL);
+      ::signal(SIGINT, ignored == SIGINT ? SIG_IGN : SIG_DFL);
+      ::signal(SIGTERM, ignored == SIGTERM ? SIG_IGN : SIG_DFL);
       const int o = ::open(out.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
       const int e = ::open(err.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
       if (o < 0 || e < 0 || ::dup2(o, 1) < 0 || ::dup2(e, 2) < 0) ::_exit(126);
@@ -296,24 +298,33 @@ TEST(HardeningSigint, BatchStopsOnSigtermWithStatus143AndSaysHowToGoOn) {
   EXPECT_EQ(slurp(out / first.filename() / "result.json"), result);
 }
 
-// A SIGINT ignored when hoifit starts (`cmd &` in a non-interactive shell) stays ignored:
-// the fit goes on to its end and writes its result.
-TEST(HardeningSigint, SigintIgnoredAtStartStaysIgnored) {
+// A signal ignored when hoifit starts stays ignored (SIGINT: `cmd &` in a non-interactive
+// shell; SIGTERM: a wrapper that means hoifit to outlive it): the fit goes on to its end and
+// writes its result.
+void expect_ignored_signal_stays_ignored(int sig) {
   TempDir dir;
   const TinyData data(dir.path() / "data");
   const fs::path out = dir.path() / "out";
   Launch how;
   how.out = dir.path() / "stdout.txt";
   how.err = dir.path() / "stderr.txt";
-  how.ignore_sigint = true;
+  how.ignored = sig;
   Child child(concat({"fit", data.video.string(), "--out", out.string()}, data.quick("300")), how);
   start_and_wait_for_iterations(child);
-  if (HasFatalFailure()) return;
-  EXPECT_TRUE(child.send(SIGINT));
+  if (::testing::Test::HasFatalFailure()) return;
+  EXPECT_TRUE(child.send(sig));
   const Outcome r = child.wait();
   EXPECT_EQ(r.exit_code, 0) << r.err;
   EXPECT_FALSE(contains(r.err, "stopping")) << r.err;
   EXPECT_TRUE(fs::is_regular_file(out / data.video.filename() / "result.json"));
+}
+
+TEST(HardeningSigint, SigintIgnoredAtStartStaysIgnored) {
+  expect_ignored_signal_stays_ignored(SIGINT);
+}
+
+TEST(HardeningSigint, SigtermIgnoredAtStartStaysIgnored) {
+  expect_ignored_signal_stays_ignored(SIGTERM);
 }
 
 // SIGINT while render waits for ffmpeg (a stand-in on PATH: a wrapper script whose child,

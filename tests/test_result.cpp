@@ -213,6 +213,25 @@ TEST(Result, BadSettingsJsonIsAnInternalError) {
   EXPECT_FALSE(fs::exists(dir.path() / "r.json"));
 }
 
+// Settings are flattened one level, values as compact JSON; not an object: nullopt.
+TEST(Result, FlatSettings) {
+  const auto flat =
+      flat_settings(R"({"iterations": 200, "weights": {"facing": 0.5, "mask": 80}, "init": "auto",)"
+                    R"( "sigma_anneal_iterations": [0, 150], "only_model": null, "empty": {}})");
+  ASSERT_TRUE(flat.has_value());
+  const std::map<std::string, std::string> expected = {{"iterations", "200"},
+                                                       {"weights.facing", "0.5"},
+                                                       {"weights.mask", "80"},
+                                                       {"init", "\"auto\""},
+                                                       {"sigma_anneal_iterations", "[0,150]"},
+                                                       {"only_model", "null"}};
+  EXPECT_EQ(*flat, expected);
+  EXPECT_FALSE(flat_settings("[1, 2]").has_value());
+  EXPECT_FALSE(flat_settings("{").has_value());
+  EXPECT_FALSE(flat_settings("").has_value());
+  EXPECT_EQ(flat_settings("{}")->size(), 0u);
+}
+
 TEST(Result, WriterRefusesWhatTheReaderWouldRefuse) {
   TempDir dir;
   const fs::path path = dir.path() / "r.json";

@@ -120,4 +120,10 @@ void write_result(const std::filesystem::path& path, const FitResult& result);
 // not in the schema are ignored. settings_json is the "settings" object, dumped.
 FitResult read_result(const std::filesystem::path& path);
 
+// A settings object (FitResult::settings_json, or options_settings_json) flattened one
+// level, for comparing two results' settings: "iterations" -> "200", an object's entries as
+// "weights.facing" -> "0.5"; values as compact JSON text. nullopt when the text is not a
+// JSON object.
+std::optional<std::map<std::string, std::string>> flat_settings(const std::string& settings_json);
+
 }  // namespace hoifit

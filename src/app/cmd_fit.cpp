@@ -266,23 +266,17 @@ SearchOptions search_options(const Common& common, const std::string& category) 
 // 200", "weights.facing 0.5, now 0.25" ("absent" where the result lacks the key).
 std::string settings_difference(const std::string& result_settings,
                                 const std::string& current_settings) {
-  const nlohmann::json result = nlohmann::json::parse(result_settings);
-  const nlohmann::json current = nlohmann::json::parse(current_settings);
+  const auto result = flat_settings(result_settings);
+  const auto current = flat_settings(current_settings);
+  if (!current) throw internal_error("the search's settings are not a JSON object");
+  const std::map<std::string, std::string> none;
+  const std::map<std::string, std::string>& before = result ? *result : none;
   std::vector<std::string> differences;
-  auto compare = [&](const std::string& name, const nlohmann::json* was,
-                     const nlohmann::json& now) {
-    if (was != nullptr && *was == now) return;
-    differences.push_back(name + " " + (was == nullptr ? std::string("absent") : was->dump()) +
-                          ", now " + now.dump());
-  };
-  for (const auto& [key, now] : current.items()) {
-    const nlohmann::json* was = result.contains(key) ? &result.at(key) : nullptr;
-    if (now.is_object() && was != nullptr && was->is_object()) {
-      for (const auto& [inner, value] : now.items())
-        compare(key + "." + inner, was->contains(inner) ? &was->at(inner) : nullptr, value);
-    } else {
-      compare(key, was, now);
-    }
+  for (const auto& [key, now] : *current) {
+    const auto was = before.find(key);
+    if (was != before.end() && was->second == now) continue;
+    differences.push_back(key + " " + (was == before.end() ? std::string("absent") : was->second) +
+                          ", now " + now);
   }
   std::string text;
   for (std::size_t i = 0; i < differences.size() && i < 3; ++i)

@@ -7,7 +7,6 @@
 #include <cstdio>
 #include <limits>
 #include <map>
-#include <nlohmann/json.hpp>
 #include <numbers>
 #include <set>
 #include <system_error>
@@ -147,11 +146,21 @@ VideoEvaluation evaluate_one(const fs::path& out_dir, const fs::path& video_dir,
   std::optional<FitResult> result;
   std::optional<GroundTruth> truth;
   std::string result_error, truth_error;
+  const std::string label = ev.result_path.string() + ": ";
   try {
     result = read_result(ev.result_path);
     ev.cad_id = result->cad_id;
     ev.part = result->part;
-    ev.settings_json = result->settings_json;
+    if (result->video != ev.video) {
+      result_error = label + "the result is for video " + quote_excerpt(result->video) + ", not '" +
+                     ev.video + "'";
+    } else if (!result->category.empty() && result->category != category) {
+      result_error = label + "the result is for category " + quote_excerpt(result->category) +
+                     ", but the video is under " + category + "/";
+    } else {
+      // Only a result of this video counts towards settings_notes (not another's copy).
+      ev.settings_json = result->settings_json;
+    }
   } catch (const Error& e) {
     result_error = e.what();
   }
@@ -169,17 +178,6 @@ VideoEvaluation evaluate_one(const fs::path& out_dir, const fs::path& video_dir,
   }
   if (!truth_error.empty()) {
     ev.failure = truth_error;
-    return ev;
-  }
-  const std::string label = ev.result_path.string() + ": ";
-  if (result->video != ev.video) {
-    ev.failure = label + "the result is for video " + quote_excerpt(result->video) + ", not '" +
-                 ev.video + "'";
-    return ev;
-  }
-  if (!result->category.empty() && result->category != category) {
-    ev.failure = label + "the result is for category " + quote_excerpt(result->category) +
-                 ", but the video is under " + category + "/";
     return ev;
   }
   try {
@@ -353,18 +351,13 @@ std::vector<std::string> settings_notes(const std::vector<VideoEvaluation>& vide
   std::vector<const VideoEvaluation*> owners;
   for (const VideoEvaluation& v : videos) {
     if (v.settings_json.empty()) continue;
-    const nlohmann::json settings = nlohmann::json::parse(v.settings_json, nullptr, false);
-    if (!settings.is_object()) continue;
+    const auto settings = flat_settings(v.settings_json);
+    if (!settings) continue;
     std::map<std::string, std::string> flat;
-    for (const auto& [key, value] : settings.items()) {
+    for (const auto& [key, value] : *settings) {
       if (kPerVideo.count(key)) continue;
-      if (value.is_object()) {
-        // Weights are per category (the config's sections): compared within one.
-        const std::string of = key == "weights" ? " of " + v.category : "";
-        for (const auto& [inner, x] : value.items()) flat[key + "." + inner + of] = x.dump();
-      } else {
-        flat[key] = value.dump();
-      }
+      // Weights are per category (the config's sections): compared within one.
+      flat[key.rfind("weights.", 0) == 0 ? key + " of " + v.category : key] = value;
     }
     read.push_back(std::move(flat));
     owners.push_back(&v);

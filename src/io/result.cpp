@@ -412,4 +412,18 @@ FitResult read_result(const fs::path& path) {
   return parse_result(in, doc);
 }
 
+std::optional<std::map<std::string, std::string>> flat_settings(const std::string& settings_json) {
+  const Json settings = Json::parse(settings_json, nullptr, false);
+  if (!settings.is_object()) return std::nullopt;
+  std::map<std::string, std::string> flat;
+  for (const auto& [key, value] : settings.items()) {
+    if (value.is_object()) {
+      for (const auto& [inner, x] : value.items()) flat[key + "." + inner] = x.dump();
+    } else {
+      flat[key] = value.dump();
+    }
+  }
+  return flat;
+}
+
 }  // namespace hoifit
