@@ -556,6 +556,27 @@ TEST(HardeningOutput, FitAndBatchWriteNothingOutsideOut) {
   EXPECT_TRUE(snapshot(data.root) == before) << "the inputs under " << data.root << " changed";
 }
 
+// --threads N sizes the CPU renderer as well as the energy terms' pool (the renderer used
+// all hardware threads whatever --threads said); --verbose says so. 3: not the count of a
+// 2-core machine's hardware threads, nor of most others'.
+TEST(HardeningOutput, ThreadsSizeTheRendererToo) {
+  TempDir dir;
+  const TinyData data(dir.path() / "data");
+  const fs::path out = dir.path() / "out";
+  for (const char* command : {"fit", "batch"}) {
+    const fs::path input = std::string(command) == "fit" ? data.video : data.videos;
+    const Outcome r =
+        run(concat({command, input.string(), "--out", out.string(), "--threads", "3", "--verbose"},
+                   data.quick()),
+            dir.path());
+    ASSERT_EQ(r.exit_code, 0) << r.err;
+    EXPECT_TRUE(contains(r.err, "hoifit " + std::string(command) +
+                                    ": backend cpu; host threads: 3 for the energy terms, 3 for "
+                                    "the renderer\n"))
+        << r.err;
+  }
+}
+
 // A video whose output folder cannot be made fails before its fit, named, and the batch
 // goes on to its summary; --resume refits a result.json that is another video's.
 bool contains_all(const std::string& text, const Strings& parts) {

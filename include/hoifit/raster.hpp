@@ -132,6 +132,8 @@ class Rasterizer {
  public:
   virtual ~Rasterizer() = default;
   virtual std::string name() const = 0;  // "cpu" or "vulkan (<device>)"
+  // The host threads the renderer computes on (the CPU backend's; 0 for a device's).
+  virtual unsigned host_threads() const { return 0; }
   // Validates and keeps the scene (the Vulkan backend uploads it once). Throws
   // hoifit::Error(BadInput) naming the problem (sizes, indices, non-finite values).
   virtual void set_scene(std::shared_ptr<const RasterScene> scene) = 0;

@@ -1,16 +1,18 @@
 // `hoifit fit` and `hoifit batch`: the combination search of one video or of a dataset.
 #include <unistd.h>
 
+#include <algorithm>
 #include <array>
 #include <chrono>
 #include <cstdio>
 #include <filesystem>
 #include <map>
 #include <memory>
+#include <nlohmann/json.hpp>
 #include <set>
 #include <stdexcept>
-#include <nlohmann/json.hpp>
 #include <string>
+#include <thread>
 #include <vector>
 
 #include "app/args.hpp"
@@ -19,13 +21,13 @@
 #include "hoifit/backend.hpp"
 #include "hoifit/cad.hpp"
 #include "hoifit/config.hpp"
-#include "hoifit/eval.hpp"
-#include "hoifit/render.hpp"
-#include "hoifit/synth.hpp"
 #include "hoifit/error.hpp"
+#include "hoifit/eval.hpp"
 #include "hoifit/fileio.hpp"
+#include "hoifit/render.hpp"
 #include "hoifit/result.hpp"
 #include "hoifit/search.hpp"
+#include "hoifit/synth.hpp"
 #include "hoifit/video.hpp"
 
 namespace hoifit::app {
@@ -285,6 +287,19 @@ std::string settings_difference(const std::string& result_settings,
   return text;
 }
 
+// With --verbose, one line on stderr: the backend and the host threads it runs on.
+void describe_backend(const char* command, const Common& common, const Rasterizer& rasterizer) {
+  if (common.verbosity != Verbosity::Verbose) return;
+  const unsigned host = common.search.threads ? common.search.threads
+                                              : std::max(1u, std::thread::hardware_concurrency());
+  const std::string renderer =
+      rasterizer.host_threads()
+          ? ", " + std::to_string(rasterizer.host_threads()) + " for the renderer"
+          : "";
+  std::fprintf(stderr, "hoifit %s: backend %s; host threads: %u for the energy terms%s\n", command,
+               rasterizer.name().c_str(), host, renderer.c_str());
+}
+
 // Fits one video and writes its result; returns the result.
 FitResult fit_one(const std::filesystem::path& video_dir, const std::string& category_override,
                   const Common& common, ModelCache& cache, Rasterizer& rasterizer) {
@@ -403,7 +418,9 @@ int cmd_fit(const std::vector<std::string>& argv) {
   require_directory(args.positional()[0]);
   require_directory(common.cad);
   ModelCache cache(common.cad);
-  std::unique_ptr<Rasterizer> rasterizer = make_rasterizer(common.backend, common.device);
+  std::unique_ptr<Rasterizer> rasterizer =
+      make_rasterizer(common.backend, common.device, common.search.threads);
+  describe_backend("fit", common, *rasterizer);
   StopGuard guard;
   fit_with_fallback(args.positional()[0], args.str("category", ""), common, cache, rasterizer);
   return 0;
@@ -443,7 +460,9 @@ int cmd_batch(const std::vector<std::string>& argv) {
   }
   if (videos.empty()) throw bad_input(root.string() + ": no video folders under <category>/");
   ModelCache cache(common.cad);
-  std::unique_ptr<Rasterizer> rasterizer = make_rasterizer(common.backend, common.device);
+  std::unique_ptr<Rasterizer> rasterizer =
+      make_rasterizer(common.backend, common.device, common.search.threads);
+  describe_backend("batch", common, *rasterizer);
   StopGuard guard;
   std::vector<std::string> failures;
   std::size_t done = 0, skipped = 0, mine = 0, other_settings = 0;
@@ -555,7 +574,8 @@ int cmd_demo(const std::vector<std::string>& argv) {
   synth.stop = stop_flag();
   write_synth_dataset(data, synth);
   ModelCache cache(common.cad);
-  std::unique_ptr<Rasterizer> rasterizer = make_rasterizer(common.backend, common.device);
+  std::unique_ptr<Rasterizer> rasterizer =
+      make_rasterizer(common.backend, common.device, common.search.threads);
   std::printf("hoifit demo: backend %s; %u iterations, masks %u px\n", rasterizer->name().c_str(),
               common.search.iterations, common.search.mask_size);
   std::vector<std::string> failures;

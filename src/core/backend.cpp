@@ -9,8 +9,9 @@
 
 namespace hoifit {
 
-std::unique_ptr<Rasterizer> make_rasterizer(const std::string& backend, int device) {
-  if (backend == "cpu") return make_cpu_rasterizer();
+std::unique_ptr<Rasterizer> make_rasterizer(const std::string& backend, int device,
+                                            unsigned cpu_threads) {
+  if (backend == "cpu") return make_cpu_rasterizer(cpu_threads);
   if (backend == "vulkan") return make_vulkan_rasterizer(device);
   if (backend == "auto") {
     try {
@@ -28,13 +29,13 @@ std::unique_ptr<Rasterizer> make_rasterizer(const std::string& backend, int devi
                      "hoifit: the only Vulkan device is a CPU implementation (%s); using the "
                      "CPU backend, faster there (--backend vulkan or --device N uses it)\n",
                      context->info().name.c_str());
-        return make_cpu_rasterizer();
+        return make_cpu_rasterizer(cpu_threads);
       }
       return make_vulkan_rasterizer(std::move(context));
     } catch (const Error& e) {
       if (e.kind() != ErrorKind::NoDevice) throw;
       std::fprintf(stderr, "hoifit: no Vulkan device (%s); using the CPU backend\n", e.what());
-      return make_cpu_rasterizer();
+      return make_cpu_rasterizer(cpu_threads);
     }
   }
   throw bad_input("--backend must be auto, vulkan or cpu, not '" + backend + "'");

@@ -22,6 +22,7 @@ class CpuRasterizer final : public Rasterizer {
  public:
   explicit CpuRasterizer(unsigned threads) : core_(threads), pool_(threads) {}
   std::string name() const override { return "cpu"; }
+  unsigned host_threads() const override { return pool_.size(); }
 
   void set_scene(std::shared_ptr<const RasterScene> scene) override {
     if (!scene) throw internal_error("renderer: null scene");
