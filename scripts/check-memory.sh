@@ -17,7 +17,8 @@
 # ITERS (default 2) keeps the run short; the mask size is the fit's default (the video's,
 # 256 px) unless --mask-size is given. DIR keeps the data and the result (default: a
 # temporary folder, removed at the end).
-# Environment: HOIFIT_BIN (default build/hoifit; built by scripts/setup.sh when missing).
+# Environment: HOIFIT (the binary, as the other scripts; HOIFIT_BIN, its old name, still works;
+# default build/hoifit, built by scripts/setup.sh when missing).
 set -euo pipefail
 caller_dir=$PWD
 cd "$(dirname "$0")/.."
@@ -44,7 +45,7 @@ for n in "$frames" "$combinations" "$iters" "$limit_mb" ${mask_size:+"$mask_size
   [[ "$n" =~ ^[1-9][0-9]*$ ]] || { echo "check-memory: '$n' is not a positive integer" >&2; exit 2; }
 done
 
-bin=${HOIFIT_BIN:-build/hoifit}
+bin=${HOIFIT:-${HOIFIT_BIN:-build/hoifit}}
 [ -x "$bin" ] || scripts/setup.sh
 if [ -z "$work" ]; then
   work=$(mktemp -d "${TMPDIR:-/tmp}/hoifit-check-memory.XXXXXX")
