@@ -194,7 +194,7 @@ if(HOIFIT_TESTS AND HOIFIT_FUZZ)
     endif()
   endif()
   if(FUZZ_OK)
-    set(FUZZ_TARGETS npy obj motion_json 3d_info jointstate urdf body_json config)
+    set(FUZZ_TARGETS npy obj motion_json 3d_info jointstate urdf body_json config result)
     set(FUZZ_npy_SOURCES io/npy.cpp io/fileio.cpp)
     set(FUZZ_obj_SOURCES io/obj.cpp io/fileio.cpp)
     set(FUZZ_motion_json_SOURCES io/cad.cpp core/model.cpp io/obj.cpp io/fileio.cpp)
@@ -211,6 +211,8 @@ if(HOIFIT_TESTS AND HOIFIT_FUZZ)
     # reader checks category names with is_known_category (io/video.cpp, hence its sources).
     set(FUZZ_config_SOURCES core/config.cpp ${FUZZ_3d_info_SOURCES})
     set(FUZZ_config_LIBS ${FUZZ_3d_info_LIBS})
+    # result: result.json's reader (eval, render and batch --resume read it).
+    set(FUZZ_result_SOURCES io/result.cpp io/fileio.cpp)
 
     set(FUZZ_DIR ${CMAKE_BINARY_DIR}/fuzz)
     set(FUZZ_FLAGS -std=c++20 -g -O1 -fsanitize=fuzzer-no-link,address,undefined

@@ -55,6 +55,7 @@
 #include <map>
 #include <optional>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include "hoifit/body.hpp"
@@ -119,6 +120,9 @@ void write_result(const std::filesystem::path& path, const FitResult& result);
 // window.frames must equal interaction_frames and timing.frames must equal frames; keys
 // not in the schema are ignored. settings_json is the "settings" object, dumped.
 FitResult read_result(const std::filesystem::path& path);
+// read_result's parser on text already read; `name` starts its messages (the fuzz target's
+// entry).
+FitResult parse_result_text(std::string_view text, const std::string& name);
 
 // A settings object (FitResult::settings_json, or options_settings_json) flattened one
 // level, for comparing two results' settings: "iterations" -> "200", an object's entries as

@@ -6,6 +6,7 @@
 #include <limits>
 #include <nlohmann/json.hpp>
 #include <string>
+#include <string_view>
 #include <utility>
 
 #include "hoifit/error.hpp"
@@ -395,11 +396,11 @@ void write_result(const fs::path& path, const FitResult& result) {
   write_json_atomic(path, doc);
 }
 
-FitResult read_result(const fs::path& path) {
-  const Reader in(path.string());
+FitResult parse_result_text(std::string_view text, const std::string& name) {
+  const Reader in(name);
   Json doc;
   try {
-    doc = Json::parse(read_file(path, kMaxResultBytes));
+    doc = Json::parse(text);
   } catch (const Json::exception& e) {
     // e.what() is "[json.exception.parse_error.101] parse error at line 1, column 2: ..."
     std::string what = e.what();
@@ -410,6 +411,10 @@ FitResult read_result(const fs::path& path) {
     in.fail("invalid JSON (" + what + ")");
   }
   return parse_result(in, doc);
+}
+
+FitResult read_result(const fs::path& path) {
+  return parse_result_text(read_file(path, kMaxResultBytes), path.string());
 }
 
 std::optional<std::map<std::string, std::string>> flat_settings(const std::string& settings_json) {
