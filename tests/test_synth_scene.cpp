@@ -7,11 +7,12 @@
 
 #include <algorithm>
 #include <array>
-#include <cstdlib>
 #include <cmath>
+#include <cstdlib>
 #include <filesystem>
 #include <memory>
 #include <numbers>
+#include <optional>
 #include <stdexcept>
 #include <string>
 #include <vector>
@@ -227,6 +228,9 @@ void check_every_part(SynthPreset preset) {
     for (uint32_t m = 0; m < models.size(); ++m) {
       const ArticulatedModel& model = models[m];
       for (uint32_t k = 0; k < model.movable_count(); ++k) {
+        // Only parts of the category's joint type move (SynthSceneMotion.OnlyPartsOfThe...).
+        const bool prismatic_category = category == "storage_prismatic";
+        if ((model.joints[k].type == JointType::Prismatic) != prismatic_category) continue;
         for (const uint64_t seed : {1, 2, 3}) {
           SynthOptions options;
           options.preset = preset;
@@ -251,6 +255,10 @@ void check_every_part(SynthPreset preset) {
           EXPECT_GE(opening, revolute ? 40.0 : 20.0) << name;
           EXPECT_LE(opening, revolute ? 100.0 : 40.0) << name;
           EXPECT_LE(opening, limit) << name;
+          // Within the fit's range term too, which allows 100 x a prismatic limit in cm.
+          if (!revolute) {
+            EXPECT_LE(opening, 100.0 * joint.upper) << name;
+          }
           EXPECT_GE(*std::min_element(scene.motion.begin(), scene.motion.end()), 0.0) << name;
           lo = std::min(lo, opening);
           hi = std::max(hi, opening);
@@ -335,6 +343,68 @@ TEST(SynthSceneMotion, ForcedModelOrPartOutOfRangeIsAnError) {
   options.model_index = 0;
   options.part = 7;
   EXPECT_THROW(make_synth_scene(make_category_models("oven"), "oven", 0, options), Error);
+}
+
+// A video's moving part is of the joint type its category's motion is scored in (eval's
+// motion_unit_of): the fridge with a freezer drawer (the only model with parts of both
+// types) opens a door in every video, and forcing its drawer is an error saying why.
+TEST(SynthSceneMotion, OnlyPartsOfTheCategorysJointTypeMove) {
+  const auto models = make_category_models("refrigerator");
+  std::size_t mixed = 0;
+  for (uint32_t m = 0; m < models.size(); ++m) {
+    const ArticulatedModel& model = models[m];
+    std::optional<uint32_t> drawer;
+    for (uint32_t k = 0; k < model.movable_count(); ++k)
+      if (model.joints[k].type == JointType::Prismatic) drawer = k;
+    if (!drawer) continue;
+    ++mixed;
+    SynthOptions options;
+    options.model_index = m;
+    for (uint32_t video = 0; video < 16; ++video) {
+      const SynthScene scene = make_synth_scene(models, "refrigerator", video, options);
+      EXPECT_EQ(model.joints[scene.part].type, JointType::Revolute) << model.id << " " << video;
+    }
+    options.part = *drawer;
+    EXPECT_TRUE(throws_bad_input_with([&] { make_synth_scene(models, "refrigerator", 0, options); },
+                                      {"model " + model.id + " part " + std::to_string(*drawer),
+                                       "is not hinged", "refrigerator's moving part", "in deg"}));
+  }
+  EXPECT_EQ(mixed, 1u);  // the test sees the case it is about
+}
+
+// A drawer's opening stays within the fit's range term, which (as the reference's) allows
+// 100 x the model-unit limit in cm whatever the object's size, as well as within the limit
+// scaled to the object: 16 videos each of seeds 2 and 5, some with the scale along the
+// drawer's axis above 105, where the two bounds part (before the fix seed 5's b108-0010
+// opened 1.025 x the fit's bound).
+TEST(SynthSceneMotion, DrawerOpeningsStayWithinTheFitsRange) {
+  const auto models = make_category_models("storage_prismatic");
+  std::size_t scenes = 0, large = 0;
+  double worst = 0;  // the largest opening over its bound
+  for (const uint64_t seed : {2, 5}) {
+    for (uint32_t video = 0; video < 16; ++video) {
+      SynthOptions options;
+      options.seed = seed;
+      const SynthScene scene = make_synth_scene(models, "storage_prismatic", video, options);
+      const ArticulatedModel& model = models[scene.model_index];
+      const Joint& joint = model.joints[scene.part];
+      const double opening = *std::max_element(scene.motion.begin(), scene.motion.end());
+      const Vec3d axis{joint.axis[0] * scene.pose.s[0], joint.axis[1] * scene.pose.s[1],
+                       joint.axis[2] * scene.pose.s[2]};
+      const double scale = std::sqrt(dot(axis, axis));
+      large += scale > 100.0 / 0.95;
+      worst = std::max(worst, opening / (100.0 * joint.upper));
+      ++scenes;
+      EXPECT_LE(opening, 100.0 * joint.upper)
+          << scene.video_name << " seed " << seed << ": " << model.id << " part " << scene.part
+          << ", scale along the axis " << scale;
+    }
+  }
+  std::printf(
+      "[ info ] %zu drawer scenes, %zu with the scale along the axis above 105; the largest "
+      "opening %.3f of 100 x the limit\n",
+      scenes, large, worst);
+  EXPECT_GT(large, 0u);
 }
 
 // The test, from the files: the facing normal that hoifit computes from joints3d

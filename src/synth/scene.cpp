@@ -7,8 +7,10 @@
 #include <numbers>
 #include <optional>
 #include <string>
+#include <vector>
 
 #include "hoifit/error.hpp"
+#include "hoifit/eval.hpp"
 #include "hoifit/human.hpp"
 #include "hoifit/primitives.hpp"
 #include "hoifit/synth.hpp"
@@ -262,11 +264,15 @@ struct MotionRange {
 MotionRange motion_range(const Joint& joint, const Vec3d& s) {
   if (joint.type == JointType::Revolute)
     return {40.0, std::min(100.0, joint.upper / kDeg - 1.0), 2.0, true};
-  // The limit is in model units; in cm it is scaled by s along the axis.
+  // The limit is in model units; in cm it is scaled by s along the axis. The fit's range
+  // term, as the reference's, compares the offset in cm / 100 with the limit unscaled, so
+  // it allows 100 x the limit in cm whatever the size: the truth stays within both (a
+  // drawer of a part over a metre along its axis could otherwise open past what the faithful
+  // fit permits).
   const Vec3d a = cad_to_camera(joint.axis);
   const double scale = std::sqrt(std::pow(s[0] * a[0], 2) + std::pow(s[1] * a[1], 2) +
                                  std::pow(s[2] * a[2], 2));
-  return {20.0, std::min(40.0, 0.95 * joint.upper * scale), 1.0, false};
+  return {20.0, std::min(40.0, 0.95 * joint.upper * std::min(scale, 100.0)), 1.0, false};
 }
 
 // The motion per frame for an opening of `amplitude` (written units), as jointstate.txt
@@ -738,11 +744,28 @@ SynthScene make_synth_scene(const std::vector<ArticulatedModel>& models,
   }
   const ArticulatedModel& model = models[scene.model_index];
   if (model.movable_count() == 0) throw bad_input("model " + model.id + " has no movable part");
-  scene.part = rng.below(uint32_t(model.movable_count()));
+  // The moving part: one of the joint type the category's motion is measured in (cm for
+  // storage_prismatic, degrees elsewhere: motion_unit_of, as eval scores it). A fridge's
+  // freezer drawer stays in the library, a part the search may choose, but never moves.
+  const JointType moves =
+      motion_unit_of(category) == "cm" ? JointType::Prismatic : JointType::Revolute;
+  const char* moves_name = moves == JointType::Prismatic ? "sliding" : "hinged";
+  std::vector<uint32_t> movable;
+  for (uint32_t k = 0; k < model.movable_count(); ++k)
+    if (model.joints[k].type == moves) movable.push_back(k);
+  if (movable.empty())
+    throw bad_input("model " + model.id + " has no " + moves_name + " part for " +
+                    std::string(category));
+  scene.part = movable[rng.below(uint32_t(movable.size()))];
   if (options.part) {
     if (*options.part >= model.movable_count())
       throw bad_input("model " + model.id + " has no movable part " +
                       std::to_string(*options.part));
+    if (model.joints[*options.part].type != moves)
+      throw bad_input("model " + model.id + " part " + std::to_string(*options.part) + " is not " +
+                      moves_name + ", as " + std::string(category) +
+                      "'s moving part must be (its motion is in " +
+                      std::string(motion_unit_of(category)) + ")");
     scene.part = *options.part;
   }
   scene.hand = rng.uniform() < 0.5 ? Hand::Left : Hand::Right;
