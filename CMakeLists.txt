@@ -130,7 +130,8 @@ if(NOT HOIFIT_PORTABLE)
   target_include_directories(hoifit_lib SYSTEM PUBLIC ${OIIO_INCLUDE_DIR})
   target_compile_definitions(hoifit_lib PRIVATE HOIFIT_WITH_OIIO)
 endif()
-target_compile_definitions(hoifit_lib PUBLIC GLM_FORCE_XYZW_ONLY GLM_ENABLE_EXPERIMENTAL)
+target_compile_definitions(hoifit_lib PUBLIC GLM_FORCE_XYZW_ONLY GLM_ENABLE_EXPERIMENTAL
+                                             HOIFIT_VERSION_STRING="${PROJECT_VERSION}")
 # The CPU backend's inner loops: let gcc vectorise (no trapping math; exact exp kept).
 set_source_files_properties(${CMAKE_SOURCE_DIR}/src/cpu/raster_cpu.cpp PROPERTIES
   COMPILE_OPTIONS "-fno-trapping-math;-fno-math-errno;-fopenmp-simd")

@@ -257,7 +257,7 @@ void check_every_part(SynthPreset preset) {
           EXPECT_LE(opening, limit) << name;
           // Within the fit's range term too, which allows 100 x a prismatic limit in cm.
           if (!revolute) {
-            EXPECT_LE(opening, 100.0 * joint.upper) << name;
+            EXPECT_LE(opening, 100.0 * joint.upper + 1e-6) << name;
           }
           EXPECT_GE(*std::min_element(scene.motion.begin(), scene.motion.end()), 0.0) << name;
           lo = std::min(lo, opening);
@@ -375,8 +375,8 @@ TEST(SynthSceneMotion, OnlyPartsOfTheCategorysJointTypeMove) {
 // A drawer's opening stays within the fit's range term, which (as the reference's) allows
 // 100 x the model-unit limit in cm whatever the object's size, as well as within the limit
 // scaled to the object: 16 videos each of seeds 2 and 5, some with the scale along the
-// drawer's axis above 105, where the two bounds part (before the fix seed 5's b108-0010
-// opened 1.025 x the fit's bound).
+// drawer's axis above 105, where the two bounds part (before the cap seed 5's b108-0010
+// opened 1.025 x the fit's bound; now it opens to the bound).
 TEST(SynthSceneMotion, DrawerOpeningsStayWithinTheFitsRange) {
   const auto models = make_category_models("storage_prismatic");
   std::size_t scenes = 0, large = 0;
@@ -395,7 +395,7 @@ TEST(SynthSceneMotion, DrawerOpeningsStayWithinTheFitsRange) {
       large += scale > 100.0 / 0.95;
       worst = std::max(worst, opening / (100.0 * joint.upper));
       ++scenes;
-      EXPECT_LE(opening, 100.0 * joint.upper)
+      EXPECT_LE(opening, 100.0 * joint.upper + 1e-6)  // (+ jointstate.txt's rounding)
           << scene.video_name << " seed " << seed << ": " << model.id << " part " << scene.part
           << ", scale along the axis " << scale;
     }
@@ -485,6 +485,53 @@ TEST_F(SynthSceneFiles, OneFrameIsRefused) {
   }
 }
 
+// synth.json records the options that decide the videos' content; a folder made with the
+// same ones takes more videos and other categories (the videos already there are the same
+// bytes), one made with others is refused before anything is written, unless replace; a
+// folder with videos and no synth.json, or a corrupt one, is refused too.
+TEST(SynthDataset, ManifestGuardsAgainstMixedDatasets) {
+  const fs::path dir = make_temp_dir();
+  SynthOptions options;
+  options.preset = SynthPreset::Clean;
+  options.categories = {"laptop"};
+  options.frames = 2;
+  options.seed = 3;
+  ASSERT_EQ(write_synth_dataset(dir, options), 1u);
+  EXPECT_EQ(read_file(dir / "synth.json"), synth_manifest_json(options));
+  const std::string first = read_file(dir / "videos" / "laptop" / "b003-0001" / "3d_info.txt");
+  options.videos = 2;
+  options.categories = {"laptop", "oven"};
+  ASSERT_EQ(write_synth_dataset(dir, options), 4u);
+  EXPECT_EQ(read_file(dir / "videos" / "laptop" / "b003-0001" / "3d_info.txt"), first);
+
+  SynthOptions other = options;
+  other.preset = SynthPreset::D3d;
+  other.seed = 4;
+  EXPECT_TRUE(throws_bad_input_with([&] { write_synth_dataset(dir, other); },
+                                    {(dir / "synth.json").string(),
+                                     "made with other options (preset \"clean\", now \"d3d\", "
+                                     "seed 3, now 4)",
+                                     "use another --out, or --replace"}));
+  EXPECT_EQ(read_file(dir / "videos" / "laptop" / "b003-0001" / "3d_info.txt"), first);
+  EXPECT_EQ(read_file(dir / "synth.json"), synth_manifest_json(options));
+  other.replace = true;
+  other.categories = {"laptop"};
+  other.videos = 1;
+  ASSERT_EQ(write_synth_dataset(dir, other), 1u);
+  EXPECT_EQ(list_directories(dir / "videos"), std::vector<fs::path>{dir / "videos" / "laptop"});
+  EXPECT_NE(read_file(dir / "videos" / "laptop" / "b003-0001" / "3d_info.txt"), first);
+  EXPECT_EQ(read_file(dir / "synth.json"), synth_manifest_json(other));
+
+  test::write_text(dir / "synth.json", "{\"preset\": ");
+  EXPECT_TRUE(throws_bad_input_with([&] { write_synth_dataset(dir, other); },
+                                    {(dir / "synth.json").string(), "not a JSON object"}));
+  fs::remove(dir / "synth.json");
+  EXPECT_TRUE(throws_bad_input_with([&] { write_synth_dataset(dir, other); },
+                                    {(dir / "videos").string(), "no synth.json"}));
+  std::error_code ec;
+  fs::remove_all(dir, ec);
+}
+
 // The command line: a small clean run writes the layout; bad options are exit status 2.
 TEST(SynthSceneCli, WritesTheLayout) {
   const fs::path dir = make_temp_dir();
@@ -492,13 +539,23 @@ TEST(SynthSceneCli, WritesTheLayout) {
   const std::string run = binary + " synth --out '" + dir.string() +
                           "' --preset clean --categories laptop --frames 6 --seed 5 >/dev/null";
   ASSERT_EQ(std::system(run.c_str()), 0);
-  // Written again with fewer frames (spaces and a repeat in the list): the video is
+  // Written again with fewer frames (spaces and a repeat in the list): refused, since its
+  // videos would mix with the first run's, and nothing changes; with --replace the video is
   // replaced whole, none of the longer run's frames left.
   const fs::path log = dir / "log.txt";
   const std::string again =
       binary + " synth --out '" + dir.string() +
       "' --preset clean --categories ' laptop,laptop' --frames 4 --seed 5 >'" + log.string() + "'";
-  ASSERT_EQ(std::system(again.c_str()), 0);
+  const int refused = std::system((again + " 2>'" + (dir / "err.txt").string() + "'").c_str());
+  EXPECT_TRUE(WIFEXITED(refused) && WEXITSTATUS(refused) == 2);
+  std::string err = read_file(dir / "err.txt");
+  if (!err.empty() && err.back() == '\n') err.pop_back();  // one line
+  EXPECT_TRUE(test::message_has(err, {"synth.json: the dataset there was made with other options "
+                                      "(frames 6, now 4)",
+                                      "--replace"}))
+      << read_file(dir / "err.txt");
+  EXPECT_EQ(list_files(dir / "videos" / "laptop" / "b003-0001" / "frames", ".jpg").size(), 6u);
+  ASSERT_EQ(std::system((again + " --replace").c_str()), 0);
   EXPECT_EQ(read_file(log), "wrote 1 videos to " + (dir / "videos").string() + "\n");
   const fs::path video = dir / "videos" / "laptop" / "b003-0001";
   EXPECT_EQ(list_files(video / "frames", ".jpg").size(), 4u);

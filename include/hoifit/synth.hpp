@@ -5,8 +5,10 @@
 // the centre). The object stands 150-300 cm away (its centre's depth), turned within +-60
 // degrees of facing the camera, pitch 0.05-0.25 rad (seen from slightly above), roll within
 // +-0.05 rad, scaled per axis to 0.9-1.1 times the real size its model was designed as
-// (synth_model_size_cm; fridges at most 175 cm tall). Its part moves: still, opening
-// (revolute 40-100 degrees, prismatic 20-40 cm, within the limits), sometimes partly
+// (synth_model_size_cm; fridges at most 175 cm tall). Its part, of the joint type its
+// category is scored in (sliding for storage_prismatic, hinged elsewhere), moves: still,
+// opening (revolute 40-100 degrees, prismatic 20-40 cm, within the limits and, for a
+// drawer, within the fit's range term's 100 x its model-unit limit in cm), sometimes partly
 // closing, still.
 //
 // A Mannequin (synth_person.hpp) stands in front of the object's front face, faces it, and
@@ -31,7 +33,10 @@
 // person's head, shoulders, arms and pelvis inside it too; among such draws, one where the
 // person's trunk covers less than 40 % of the object's image box. Tall objects take many
 // draws (later draws take wider views, down to 1000 px); when no draw fits the person, the
-// object alone, the person as near to the frame as that allows.
+// object alone, the person as near to the frame as that allows. So the placements are not
+// uniform over the ranges above: the selection favours the far and wide end (in a review's
+// 36 scenes of seed 11, half the objects at 290 cm or more, half the focal lengths under
+// 1050 px, 21 of 36 yaws beyond 40 degrees; every fridge at 300 cm and 1000 px).
 //
 // Everything is in the OpenCV camera frame in cm (pose.hpp). The object's pose is
 // V = R Psi(s ⊙ F v) + x with R = Rx(pitch) Ry(yaw) Rz(roll) (REFERENCE.md §2).
@@ -99,6 +104,10 @@ struct SynthOptions {
   // Set (by a signal handler): write_synth_dataset throws interrupted_error() before its
   // next model or video; what it wrote before stays, each video folder whole.
   const std::atomic<bool>* stop = nullptr;
+  // write_synth_dataset into a folder whose synth.json records other content options:
+  // false, an error; true, its videos/ and cad/ are removed first (only with a synth.json,
+  // the proof that they are a synthetic dataset's).
+  bool replace = false;
 };
 
 // Image geometry shared by every synthetic video.
@@ -168,8 +177,16 @@ void write_synth_video(const std::filesystem::path& dir, const ArticulatedModel&
                        const SynthScene& scene, const Mannequin& mannequin);
 
 // Writes out/videos/<category>/<video>/ for options.videos videos of each category and
-// out/cad/<category>/<numeric id>/ for every model of those categories. Returns the number
-// of videos written.
+// out/cad/<category>/<numeric id>/ for every model of those categories, and first
+// out/synth.json: the options that decide each video's content (synth_manifest_json). A
+// folder that holds one of the same content may be written again, with other categories
+// or more videos (a video's bytes depend only on those options, its category and its
+// index); one with other content, or with videos and no synth.json, is Error (BadInput)
+// naming the difference, unless options.replace (above). Returns the videos written.
 std::size_t write_synth_dataset(const std::filesystem::path& out, const SynthOptions& options);
+
+// synth.json: {"generator": "hoifit synth", "hoifit_version", "preset": "clean" | "d3d",
+// "seed", "frames" (null: drawn per video), "model_index", "part" (null: drawn)}.
+std::string synth_manifest_json(const SynthOptions& options);
 
 }  // namespace hoifit

@@ -562,6 +562,7 @@ int cmd_demo(const std::vector<std::string>& argv) {
   synth.frames = uint32_t(args.integer("frames", 10, 4, 1000));
   synth.seed = uint64_t(args.integer("seed", 1, 0, 9007199254740991L));
   synth.categories = args.categories("categories", "refrigerator,laptop,storage_prismatic");
+  synth.replace = true;  // the demo's own data: another --frames or --seed writes it anew
   if (256 % common.search.mask_size != 0) {
     throw bad_input("--mask-size must divide the synthetic masks' 256");
   }

@@ -16,6 +16,7 @@
 #include "core/chain.hpp"
 #include "hoifit/adam.hpp"
 #include "hoifit/error.hpp"
+#include "hoifit/version.hpp"
 
 namespace hoifit {
 namespace {
@@ -449,7 +450,7 @@ std::string settings_json(const SearchOptions& options, const FitProblem& proble
   settings["mask_size"] = problem.mask_size;
   settings["window_how"] = window_how;
   settings["focal_px"] = fx;
-  settings["hoifit_version"] = "0.1.0";
+  settings["hoifit_version"] = kHoifitVersion;
   return settings.dump();
 }
 

@@ -258,21 +258,21 @@ constexpr std::array<BodyBall, 20> kBodyBalls = {{
 struct MotionRange {
   double lo, hi, step;  // step: the resolution of the reach search
   bool revolute;
+  // The largest opening the fit's range term allows (written units): a drawer's 100 x its
+  // model-unit limit in cm (the term, as the reference's, compares the offset in cm / 100
+  // with the limit unscaled, whatever the object's size); a door's limit.
+  double fit_cap;
   double theta(double written) const { return revolute ? written * kDeg : written; }
 };
 
 MotionRange motion_range(const Joint& joint, const Vec3d& s) {
   if (joint.type == JointType::Revolute)
-    return {40.0, std::min(100.0, joint.upper / kDeg - 1.0), 2.0, true};
-  // The limit is in model units; in cm it is scaled by s along the axis. The fit's range
-  // term, as the reference's, compares the offset in cm / 100 with the limit unscaled, so
-  // it allows 100 x the limit in cm whatever the size: the truth stays within both (a
-  // drawer of a part over a metre along its axis could otherwise open past what the faithful
-  // fit permits).
+    return {40.0, std::min(100.0, joint.upper / kDeg - 1.0), 2.0, true, joint.upper / kDeg};
+  // The limit is in model units; in cm it is scaled by s along the axis.
   const Vec3d a = cad_to_camera(joint.axis);
   const double scale = std::sqrt(std::pow(s[0] * a[0], 2) + std::pow(s[1] * a[1], 2) +
                                  std::pow(s[2] * a[2], 2));
-  return {20.0, std::min(40.0, 0.95 * joint.upper * std::min(scale, 100.0)), 1.0, false};
+  return {20.0, std::min(40.0, 0.95 * joint.upper * scale), 1.0, false, 100.0 * joint.upper};
 }
 
 // The motion per frame for an opening of `amplitude` (written units), as jointstate.txt
@@ -459,6 +459,9 @@ PersonPlan plan_person(const Mannequin& mannequin, const ArticulatedModel& model
   double amplitude = range.hi > range.lo && top >= range.lo
                          ? range.lo + (drawn - range.lo) * (top - range.lo) / (range.hi - range.lo)
                          : top;
+  // Within the fit's range too (a chest over 105 cm deep could open a drawer past it); an
+  // opening below the cap is drawn as before the cap was added.
+  amplitude = std::min(amplitude, range.fit_cap);
   plan.amplitude = amplitude;
   plan.floor = candidates.front().floor;
   for (int attempt = 0; attempt < 4; ++attempt) {

@@ -6,9 +6,10 @@
 #include <cstdio>
 #include <filesystem>
 #include <memory>
+#include <nlohmann/json.hpp>
+#include <optional>
 #include <string>
 #include <system_error>
-
 
 #include "hoifit/cad.hpp"
 #include "hoifit/error.hpp"
@@ -18,9 +19,10 @@
 #include "hoifit/raster.hpp"
 #include "hoifit/synth.hpp"
 #include "hoifit/synth_cad.hpp"
+#include "hoifit/version.hpp"
 #include "hoifit/video.hpp"
-#include "synth/random.hpp"
 #include "io/image.hpp"
+#include "synth/random.hpp"
 
 namespace fs = std::filesystem;
 
@@ -264,9 +266,72 @@ void write_synth_video(const fs::path& dir, const ArticulatedModel& model,
   });
 }
 
+std::string synth_manifest_json(const SynthOptions& options) {
+  const auto optional = [](const std::optional<uint32_t>& v) {
+    return v ? nlohmann::json(*v) : nlohmann::json();
+  };
+  const nlohmann::json manifest = {
+      {"generator", "hoifit synth"},
+      {"hoifit_version", kHoifitVersion},
+      {"preset", options.preset == SynthPreset::Clean ? "clean" : "d3d"},
+      {"seed", options.seed},
+      {"frames", options.frames ? nlohmann::json(options.frames) : nlohmann::json()},
+      {"model_index", optional(options.model_index)},
+      {"part", optional(options.part)}};
+  return manifest.dump(2) + "\n";
+}
+
+namespace {
+
+// Before anything is written: out may take this dataset (see write_synth_dataset).
+void check_or_clear_dataset(const fs::path& out, const SynthOptions& options) {
+  const fs::path manifest_path = out / "synth.json";
+  const nlohmann::json wanted = nlohmann::json::parse(synth_manifest_json(options));
+  std::error_code ec;
+  if (!fs::exists(manifest_path, ec)) {
+    const fs::path videos = out / "videos";
+    if (fs::is_directory(videos, ec) && !list_directories(videos).empty()) {
+      throw bad_input(videos.string() +
+                      ": holds videos but there is no synth.json beside it (not a dataset of "
+                      "this hoifit synth, or an older one's): use another --out or remove it");
+    }
+    return;
+  }
+  const nlohmann::json found =
+      nlohmann::json::parse(read_file(manifest_path, 1 << 20), nullptr, false);
+  if (!found.is_object()) {
+    throw bad_input(manifest_path.string() + ": not a JSON object (corrupt); remove " +
+                    out.string() + "'s synth.json, videos/ and cad/, or use another --out");
+  }
+  std::string difference;
+  for (const auto& [key, value] : wanted.items()) {
+    const auto it = found.find(key);
+    if (it != found.end() && *it == value) continue;
+    difference += std::string(difference.empty() ? "" : ", ") + key + " " +
+                  (it == found.end() ? std::string("absent") : it->dump()) + ", now " +
+                  value.dump();
+  }
+  if (difference.empty()) return;
+  if (!options.replace) {
+    throw bad_input(manifest_path.string() + ": the dataset there was made with other options (" +
+                    difference +
+                    "); its videos would mix with these: use another --out, or --replace to "
+                    "remove its videos/ and cad/ first");
+  }
+  for (const char* folder : {"videos", "cad"}) {
+    fs::remove_all(out / folder, ec);
+    if (ec) throw bad_input((out / folder).string() + ": cannot remove (" + ec.message() + ")");
+  }
+}
+
+}  // namespace
+
 std::size_t write_synth_dataset(const fs::path& out, const SynthOptions& options) {
   const std::vector<std::string> categories =
       options.categories.empty() ? synth_categories() : options.categories;
+  check_or_clear_dataset(out, options);
+  make_dirs(out);
+  write_file_atomic(out / "synth.json", synth_manifest_json(options));
   const Mannequin mannequin;
   std::size_t written = 0;
   auto check_stop = [&] {
