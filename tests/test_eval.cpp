@@ -480,6 +480,26 @@ TEST(EvalSettings, DifferentSettingsAreNotedOnePerSetting) {
       << notes[2];
 }
 
+// Close model choices are one note naming each video, the first ten; none when none are.
+TEST(EvalSettings, CloseModelChoicesAreNoted) {
+  std::vector<VideoEvaluation> videos;
+  for (int i = 0; i < 13; ++i) {
+    VideoEvaluation v;
+    v.video = "b003-" + std::to_string(1000 + i).substr(1);
+    v.cad_id = "2003";
+    if (i != 1) v.margin = ModelMargin{"lowest mask term", 0.04, i == 0 ? 0.05 : 0.0404, "2001"};
+    videos.push_back(v);
+  }
+  EXPECT_TRUE(close_model_notes({videos[0], videos[1]}).empty());
+  const std::vector<std::string> notes = close_model_notes(videos);
+  ASSERT_EQ(notes.size(), 1u);
+  EXPECT_TRUE(
+      test::message_has(notes[0], {"close model choices (11; the next model within 2 %",
+                                   "b003-002 chose 2003, 2001 +1.00 %; b003-003", "; 1 more"}))
+      << notes[0];
+  EXPECT_EQ(notes[0].find("b003-000 "), std::string::npos);  // +25 %: not close
+}
+
 TEST_F(EvalFolder, DifferentSettingsAreNotedInTheReport) {
   FitResult r = read_result(out_ / "b001-0001" / "result.json");
   r.settings_json = R"({"iterations": 100})";
@@ -521,6 +541,9 @@ TEST_F(EvalFolder, JsonHasTheDocumentedKeys) {
       EXPECT_TRUE(row.contains(key)) << key;
     }
   }
+  // One model per result here: no margin.
+  EXPECT_TRUE(doc["per_video"]["b001-0001"].contains("model_margin"));
+  EXPECT_TRUE(doc["per_video"]["b001-0001"]["model_margin"].is_null());
   const Json& d = doc["per_category"]["dishwasher"];
   EXPECT_EQ(d["videos"], 5);
   EXPECT_EQ(d["failures"], 3);

@@ -213,6 +213,45 @@ TEST(Result, BadSettingsJsonIsAnInternalError) {
   EXPECT_FALSE(fs::exists(dir.path() / "r.json"));
 }
 
+// The model choice's margin: by each model's lowest mask term (model-by-mask, the default,
+// also when the settings lack "selection"), else by the best selection energy; failed
+// combinations and the chosen model's own other combinations do not count.
+TEST(Result, ModelMargin) {
+  FitResult r;
+  r.cad_id = "2003";
+  auto combo = [](const std::string& id, double mask, double selection, bool failed = false) {
+    CombinationResult c;
+    c.cad_id = id;
+    c.terms["mask"] = mask;
+    c.selection_energy = selection;
+    c.failed = failed;
+    if (failed) c.failure = "non-finite energy";
+    return c;
+  };
+  r.combinations = {combo("2003", 0.040, 0.070), combo("2003", 0.030, 0.090),
+                    combo("2001", 0.0306, 0.060), combo("2002", 0.050, 0.065),
+                    combo("2002", 0.001, 0.001, true)};
+  r.settings_json = R"({"selection": "model-by-mask"})";
+  auto m = model_margin(r);
+  ASSERT_TRUE(m.has_value());
+  EXPECT_EQ(m->by, "lowest mask term");
+  EXPECT_DOUBLE_EQ(m->chosen, 0.030);
+  EXPECT_EQ(m->next_cad_id, "2001");
+  EXPECT_DOUBLE_EQ(m->next, 0.0306);
+  EXPECT_NEAR(m->relative(), 0.02, 1e-12);
+  r.settings_json = "{}";  // older results: the default selection
+  EXPECT_EQ(model_margin(r)->next_cad_id, "2001");
+  r.settings_json = R"({"selection": "reference"})";
+  m = model_margin(r);
+  ASSERT_TRUE(m.has_value());
+  EXPECT_EQ(m->by, "selection energy");
+  EXPECT_DOUBLE_EQ(m->chosen, 0.070);
+  EXPECT_DOUBLE_EQ(m->next, 0.060);  // another model lower: a negative margin
+  EXPECT_LT(m->relative(), 0.0);
+  r.combinations.erase(r.combinations.begin() + 2, r.combinations.begin() + 4);
+  EXPECT_FALSE(model_margin(r).has_value());  // the other model's only combination failed
+}
+
 // Settings are flattened one level, values as compact JSON; not an object: nullopt.
 TEST(Result, FlatSettings) {
   const auto flat =

@@ -117,6 +117,7 @@ struct VideoEvaluation {
   std::string motion_unit;  // the category's: "deg" / "cm"
   VideoMetrics metrics;     // meaningful when !failed()
   std::string settings_json;  // the result's "settings" (dumped) when it was read, else ""
+  std::optional<ModelMargin> margin;  // model_margin of the result, when it was read
 };
 
 // Error means over a set of videos; nullopt when the set is empty.
@@ -167,9 +168,15 @@ VideoEvaluation evaluate_video_folder(const std::filesystem::path& out_dir,
 // "... weights.facing of laptop 0.25 (1: b003-0002), 0.5 (2: b003-0001, b003-0003)".
 std::vector<std::string> settings_notes(const std::vector<VideoEvaluation>& videos);
 
+// One line naming the videos whose model choice was close (ModelMargin::relative() below
+// kCloseModelMargin), with the chosen and the next model and the margin, the first ten; none
+// when there are none: "close model choices (...): b003-0001 chose 2002, 2003 +0.40 %".
+std::vector<std::string> close_model_notes(const std::vector<VideoEvaluation>& videos);
+
 // Evaluates every video DATA_ROOT/<category>/<video>/ (category a kCategories name; other
 // folders are noted and ignored) against OUT_DIR/<video>/result.json; folders of OUT_DIR with
-// a result.json but no such video are noted, and so are settings_notes. Throws Error (BadInput)
+// a result.json but no such video are noted, and so are settings_notes and close_model_notes.
+// Throws Error (BadInput)
 // when OUT_DIR or DATA_ROOT is not a readable directory or DATA_ROOT has no category folder.
 Evaluation evaluate_results(const std::filesystem::path& out_dir,
                             const std::filesystem::path& data_root);

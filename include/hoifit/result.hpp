@@ -124,6 +124,23 @@ FitResult read_result(const std::filesystem::path& path);
 // entry).
 FitResult parse_result_text(std::string_view text, const std::string& name);
 
+// How close a result's model choice was, from its combinations: the chosen model's value
+// and the best other model's, by the result's selection (settings.selection, absent read
+// as the default: "model-by-mask" compares each model's lowest mask term; "no-size" and
+// "reference" their best selection energy; failed combinations left out). relative() is
+// (next - chosen) / chosen: a few percent means that rounding (the two backends, issue 5's
+// note) or a small change of the inputs may choose the other model. nullopt when no other
+// model has a finished combination, or the values are not finite and positive.
+struct ModelMargin {
+  std::string by;  // "lowest mask term" | "selection energy"
+  double chosen = 0.0, next = 0.0;
+  std::string next_cad_id;
+  double relative() const { return (next - chosen) / chosen; }
+};
+std::optional<ModelMargin> model_margin(const FitResult& result);
+// Below this relative margin a model choice is reported as close (hoifit fit, hoifit eval).
+inline constexpr double kCloseModelMargin = 0.02;
+
 // A settings object (FitResult::settings_json, or options_settings_json) flattened one
 // level, for comparing two results' settings: "iterations" -> "200", an object's entries as
 // "weights.facing" -> "0.5"; values as compact JSON text. nullopt when the text is not a

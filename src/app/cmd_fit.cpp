@@ -362,6 +362,11 @@ FitResult fit_one(const std::filesystem::path& video_dir, const std::string& cat
     std::printf("%s: %s part %u, %s hand, contact %u, energy %.6g (%u combinations, %.1f s)\n",
                 video.name.c_str(), result.cad_id.c_str(), result.part, hand_name(result.hand),
                 result.contact_vertex, result.energy, result.combination_count, result.seconds);
+    if (const auto margin = model_margin(result)) {
+      std::printf("  the next model, %s, is %+.2f %% by the %s%s\n", margin->next_cad_id.c_str(),
+                  100.0 * margin->relative(), margin->by.c_str(),
+                  margin->relative() < kCloseModelMargin ? ": a close call" : "");
+    }
     if (common.verbosity == Verbosity::Verbose) {
       for (const CombinationResult& c : result.combinations) {
         if (c.failed) {

@@ -160,6 +160,7 @@ VideoEvaluation evaluate_one(const fs::path& out_dir, const fs::path& video_dir,
     } else {
       // Only a result of this video counts towards settings_notes (not another's copy).
       ev.settings_json = result->settings_json;
+      ev.margin = model_margin(*result);
     }
   } catch (const Error& e) {
     result_error = e.what();
@@ -389,6 +390,26 @@ std::vector<std::string> settings_notes(const std::vector<VideoEvaluation>& vide
   return notes;
 }
 
+std::vector<std::string> close_model_notes(const std::vector<VideoEvaluation>& videos) {
+  std::vector<std::string> listed;
+  for (const VideoEvaluation& v : videos) {
+    if (!v.margin || !(v.margin->relative() < kCloseModelMargin)) continue;
+    char margin[32];
+    std::snprintf(margin, sizeof margin, "%+.2f %%", 100.0 * v.margin->relative());
+    listed.push_back(v.video + " chose " + v.cad_id + ", " + v.margin->next_cad_id + " " + margin);
+  }
+  if (listed.empty()) return {};
+  char threshold[16];
+  std::snprintf(threshold, sizeof threshold, "%.0f %%", 100.0 * kCloseModelMargin);
+  std::string line = "close model choices (" + std::to_string(listed.size()) +
+                     "; the next model within " + threshold +
+                     " by the fit's selection, a choice that rounding or a small change of the "
+                     "inputs may turn): ";
+  for (std::size_t i = 0; i < listed.size() && i < 10; ++i) line += (i > 0 ? "; " : "") + listed[i];
+  if (listed.size() > 10) line += "; " + std::to_string(listed.size() - 10) + " more";
+  return {line};
+}
+
 VideoEvaluation evaluate_video_folder(const fs::path& out_dir, const fs::path& video_dir,
                                       const std::string& category) {
   return evaluate_one(out_dir, video_dir, category);
@@ -440,6 +461,7 @@ Evaluation evaluate_results(const fs::path& out_dir, const fs::path& data_root) 
   }
 
   for (std::string& note : settings_notes(videos)) notes.push_back(std::move(note));
+  for (std::string& note : close_model_notes(videos)) notes.push_back(std::move(note));
   Evaluation evaluation = summarise(std::move(videos));
   evaluation.out_dir = out_dir;
   evaluation.data_root = data_root;

@@ -396,6 +396,13 @@ Json evaluation_json(const Evaluation& e, bool compare) {
                   {"motion", metric(v.metrics.motion)},
                   {"motion_unit", v.motion_unit},
                   {"dimension_cm", metric(v.metrics.dimension_cm)}};
+    // How close the model choice was (null: one model, or the result not read).
+    entry["model_margin"] = v.margin ? Json{{"by", v.margin->by},
+                                            {"chosen", v.margin->chosen},
+                                            {"next_cad_id", v.margin->next_cad_id},
+                                            {"next", v.margin->next},
+                                            {"relative", v.margin->relative()}}
+                                     : Json();
     // Video names are unique within a category; one under two categories gets both keys.
     const std::string key = per_video.contains(v.video) ? v.category + "/" + v.video : v.video;
     per_video[key] = std::move(entry);

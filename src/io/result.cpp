@@ -1,6 +1,7 @@
 // result.json, schema "hoifit-result/1" (see result.hpp): the writer and the strict reader.
 #include "hoifit/result.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <cstdint>
 #include <limits>
@@ -415,6 +416,35 @@ FitResult parse_result_text(std::string_view text, const std::string& name) {
 
 FitResult read_result(const fs::path& path) {
   return parse_result_text(read_file(path, kMaxResultBytes), path.string());
+}
+
+std::optional<ModelMargin> model_margin(const FitResult& result) {
+  bool by_mask = true;
+  if (const auto settings = flat_settings(result.settings_json)) {
+    if (const auto it = settings->find("selection"); it != settings->end())
+      by_mask = it->second == "\"model-by-mask\"";
+  }
+  std::map<std::string, double> best;  // per model, the least value
+  for (const CombinationResult& c : result.combinations) {
+    if (c.failed) continue;
+    double value = std::numeric_limits<double>::quiet_NaN();
+    if (by_mask) {
+      if (const auto it = c.terms.find("mask"); it != c.terms.end()) value = it->second;
+    } else if (c.selection_energy) {
+      value = *c.selection_energy;
+    }
+    if (!std::isfinite(value)) continue;
+    const auto [it, added] = best.emplace(c.cad_id, value);
+    if (!added) it->second = std::min(it->second, value);
+  }
+  const auto chosen = best.find(result.cad_id);
+  if (chosen == best.end() || !(chosen->second > 0)) return std::nullopt;
+  std::optional<ModelMargin> out;
+  for (const auto& [id, value] : best) {
+    if (id == result.cad_id || (out && value >= out->next)) continue;
+    out = ModelMargin{by_mask ? "lowest mask term" : "selection energy", chosen->second, value, id};
+  }
+  return out;
 }
 
 std::optional<std::map<std::string, std::string>> flat_settings(const std::string& settings_json) {
