@@ -239,8 +239,13 @@ TEST(Result, ModelMargin) {
   EXPECT_EQ(m->next_cad_id, "2001");
   EXPECT_DOUBLE_EQ(m->next, 0.0306);
   EXPECT_NEAR(m->relative(), 0.02, 1e-12);
-  r.settings_json = "{}";  // older results: the default selection
-  EXPECT_EQ(model_margin(r)->next_cad_id, "2001");
+  r.combinations[2].terms["mask"] = 0.0303;  // +1 %
+  EXPECT_TRUE(model_margin(r)->close());
+  r.combinations[2].terms["mask"] = 0.0;  // a zero mask term: no margin to speak of
+  EXPECT_FALSE(model_margin(r).has_value());
+  r.combinations[2].terms["mask"] = 0.0306;
+  r.settings_json = "{}";  // older results, which chose by a sum not all in the file
+  EXPECT_FALSE(model_margin(r).has_value());
   r.settings_json = R"({"selection": "reference"})";
   m = model_margin(r);
   ASSERT_TRUE(m.has_value());
@@ -248,6 +253,7 @@ TEST(Result, ModelMargin) {
   EXPECT_DOUBLE_EQ(m->chosen, 0.070);
   EXPECT_DOUBLE_EQ(m->next, 0.060);  // another model lower: a negative margin
   EXPECT_LT(m->relative(), 0.0);
+  EXPECT_FALSE(m->close());  // not a close call: the chosen model is not the lowest
   r.combinations.erase(r.combinations.begin() + 2, r.combinations.begin() + 4);
   EXPECT_FALSE(model_margin(r).has_value());  // the other model's only combination failed
 }

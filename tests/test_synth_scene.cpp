@@ -523,11 +523,26 @@ TEST(SynthDataset, ManifestGuardsAgainstMixedDatasets) {
   EXPECT_EQ(read_file(dir / "synth.json"), synth_manifest_json(other));
 
   test::write_text(dir / "synth.json", "{\"preset\": ");
-  EXPECT_TRUE(throws_bad_input_with([&] { write_synth_dataset(dir, other); },
-                                    {(dir / "synth.json").string(), "not a JSON object"}));
+  EXPECT_TRUE(
+      throws_bad_input_with([&] { write_synth_dataset(dir, other); },
+                            {(dir / "synth.json").string(), "not a hoifit synth manifest"}));
+  // Another tool's JSON object is no proof either: --replace removes nothing.
+  test::write_text(dir / "synth.json", R"({"name": "my project"})");
+  EXPECT_TRUE(
+      throws_bad_input_with([&] { write_synth_dataset(dir, other); },
+                            {(dir / "synth.json").string(), "not a hoifit synth manifest"}));
+  EXPECT_TRUE(fs::is_directory(dir / "videos" / "laptop" / "b003-0001"));
   fs::remove(dir / "synth.json");
   EXPECT_TRUE(throws_bad_input_with([&] { write_synth_dataset(dir, other); },
                                     {(dir / "videos").string(), "no synth.json"}));
+  // Without videos, CAD models there are someone else's too; an empty category folder is
+  // no video.
+  fs::remove_all(dir / "videos");
+  fs::create_directories(dir / "videos" / "laptop");
+  EXPECT_TRUE(throws_bad_input_with([&] { write_synth_dataset(dir, other); },
+                                    {(dir / "cad").string(), "holds CAD models", "no synth.json"}));
+  fs::remove_all(dir / "cad");
+  EXPECT_EQ(write_synth_dataset(dir, other), 1u);
   std::error_code ec;
   fs::remove_all(dir, ec);
 }

@@ -124,22 +124,26 @@ FitResult read_result(const std::filesystem::path& path);
 // entry).
 FitResult parse_result_text(std::string_view text, const std::string& name);
 
+// Below this relative margin a model choice is reported as close (hoifit fit, hoifit eval).
+inline constexpr double kCloseModelMargin = 0.02;
+
 // How close a result's model choice was, from its combinations: the chosen model's value
-// and the best other model's, by the result's selection (settings.selection, absent read
-// as the default: "model-by-mask" compares each model's lowest mask term; "no-size" and
-// "reference" their best selection energy; failed combinations left out). relative() is
-// (next - chosen) / chosen: a few percent means that rounding (the two backends, issue 5's
-// note) or a small change of the inputs may choose the other model. nullopt when no other
-// model has a finished combination, or the values are not finite and positive.
+// and the best other model's, by the result's selection (settings.selection:
+// "model-by-mask" compares each model's lowest mask term; "no-size" and "reference" their
+// best selection energy; failed combinations left out). relative() is (next - chosen) /
+// chosen: a few percent means that rounding (the two backends, issue 5's note) or a small
+// change of the inputs may choose the other model; below 0, the chosen model is not the
+// lowest by this measure (a hand-edited file). nullopt when settings.selection is absent
+// (results from before it was written chose by a sum not all in the file), no other model
+// has a finished combination, or a value is not finite and positive.
 struct ModelMargin {
   std::string by;  // "lowest mask term" | "selection energy"
   double chosen = 0.0, next = 0.0;
   std::string next_cad_id;
   double relative() const { return (next - chosen) / chosen; }
+  bool close() const { return relative() >= 0 && relative() < kCloseModelMargin; }
 };
 std::optional<ModelMargin> model_margin(const FitResult& result);
-// Below this relative margin a model choice is reported as close (hoifit fit, hoifit eval).
-inline constexpr double kCloseModelMargin = 0.02;
 
 // A settings object (FitResult::settings_json, or options_settings_json) flattened one
 // level, for comparing two results' settings: "iterations" -> "200", an object's entries as

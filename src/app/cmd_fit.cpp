@@ -365,7 +365,7 @@ FitResult fit_one(const std::filesystem::path& video_dir, const std::string& cat
     if (const auto margin = model_margin(result)) {
       std::printf("  the next model, %s, is %+.2f %% by the %s%s\n", margin->next_cad_id.c_str(),
                   100.0 * margin->relative(), margin->by.c_str(),
-                  margin->relative() < kCloseModelMargin ? ": a close call" : "");
+                  margin->close() ? ": a close call" : "");
     }
     if (common.verbosity == Verbosity::Verbose) {
       for (const CombinationResult& c : result.combinations) {

@@ -393,7 +393,7 @@ std::vector<std::string> settings_notes(const std::vector<VideoEvaluation>& vide
 std::vector<std::string> close_model_notes(const std::vector<VideoEvaluation>& videos) {
   std::vector<std::string> listed;
   for (const VideoEvaluation& v : videos) {
-    if (!v.margin || !(v.margin->relative() < kCloseModelMargin)) continue;
+    if (!v.margin || !v.margin->close()) continue;
     char margin[32];
     std::snprintf(margin, sizeof margin, "%+.2f %%", 100.0 * v.margin->relative());
     listed.push_back(v.video + " chose " + v.cad_id + ", " + v.margin->next_cad_id + " " + margin);

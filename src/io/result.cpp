@@ -419,11 +419,13 @@ FitResult read_result(const fs::path& path) {
 }
 
 std::optional<ModelMargin> model_margin(const FitResult& result) {
-  bool by_mask = true;
-  if (const auto settings = flat_settings(result.settings_json)) {
-    if (const auto it = settings->find("selection"); it != settings->end())
-      by_mask = it->second == "\"model-by-mask\"";
-  }
+  // Results from before settings.selection was written chose by the selection energy with
+  // the size term; its terms are not all in the file, so no margin for them.
+  const auto settings = flat_settings(result.settings_json);
+  if (!settings) return std::nullopt;
+  const auto selection = settings->find("selection");
+  if (selection == settings->end()) return std::nullopt;
+  const bool by_mask = selection->second == "\"model-by-mask\"";
   std::map<std::string, double> best;  // per model, the least value
   for (const CombinationResult& c : result.combinations) {
     if (c.failed) continue;
@@ -444,6 +446,7 @@ std::optional<ModelMargin> model_margin(const FitResult& result) {
     if (id == result.cad_id || (out && value >= out->next)) continue;
     out = ModelMargin{by_mask ? "lowest mask term" : "selection energy", chosen->second, value, id};
   }
+  if (out && !(out->next > 0)) return std::nullopt;
   return out;
 }
 

@@ -289,19 +289,30 @@ void check_or_clear_dataset(const fs::path& out, const SynthOptions& options) {
   const nlohmann::json wanted = nlohmann::json::parse(synth_manifest_json(options));
   std::error_code ec;
   if (!fs::exists(manifest_path, ec)) {
-    const fs::path videos = out / "videos";
-    if (fs::is_directory(videos, ec) && !list_directories(videos).empty()) {
-      throw bad_input(videos.string() +
-                      ": holds videos but there is no synth.json beside it (not a dataset of "
-                      "this hoifit synth, or an older one's): use another --out or remove it");
+    // Without synth.json, videos or CAD models already there are someone else's (or an older
+    // hoifit's): nothing is added to them, and --replace does not apply.
+    bool holds_videos = false;
+    if (fs::is_directory(out / "videos", ec)) {
+      for (const fs::path& category : list_directories(out / "videos"))
+        holds_videos = holds_videos || !list_directories(category).empty();
+    }
+    const bool holds_models =
+        fs::is_directory(out / "cad", ec) && !list_directories(out / "cad").empty();
+    if (holds_videos || holds_models) {
+      throw bad_input((out / (holds_videos ? "videos" : "cad")).string() + ": holds " +
+                      (holds_videos ? "videos" : "CAD models") +
+                      " but there is no synth.json beside it (not a dataset of this hoifit "
+                      "synth, or an older one's; --replace removes only a dataset with one): "
+                      "use another --out or remove it");
     }
     return;
   }
   const nlohmann::json found =
       nlohmann::json::parse(read_file(manifest_path, 1 << 20), nullptr, false);
-  if (!found.is_object()) {
-    throw bad_input(manifest_path.string() + ": not a JSON object (corrupt); remove " +
-                    out.string() + "'s synth.json, videos/ and cad/, or use another --out");
+  if (!found.is_object() || !found.contains("generator") || found["generator"] != "hoifit synth") {
+    throw bad_input(manifest_path.string() +
+                    ": not a hoifit synth manifest (corrupt, or another tool's file): nothing "
+                    "is written or removed; use another --out");
   }
   std::string difference;
   for (const auto& [key, value] : wanted.items()) {
