@@ -582,10 +582,26 @@ TEST(SynthSceneCli, WritesTheLayout) {
   EXPECT_EQ(list_cad_models(dir / "cad", "laptop").size(),
             make_category_models("laptop").size());
   EXPECT_TRUE(load_video(video).usable());
+  // One rendering thread gives the same bytes.
+  const fs::path one = make_temp_dir();
+  ASSERT_EQ(std::system((binary + " synth --out '" + one.string() +
+                         "' --preset clean --categories laptop --frames 4 --seed 5 --threads 1 "
+                         ">/dev/null")
+                            .c_str()),
+            0);
+  std::size_t compared = 0;
+  for (const auto& entry : fs::recursive_directory_iterator(one)) {
+    if (!entry.is_regular_file()) continue;
+    const fs::path relative = fs::relative(entry.path(), one);
+    EXPECT_EQ(read_file(entry.path()), read_file(dir / relative)) << relative;
+    ++compared;
+  }
+  EXPECT_GT(compared, 20u);
+  std::error_code ec;
+  fs::remove_all(one, ec);
   const std::string bad = binary + " synth --out '" + dir.string() + "' --preset noisy 2>/dev/null";
   const int status = std::system(bad.c_str());
   EXPECT_TRUE(WIFEXITED(status) && WEXITSTATUS(status) == 2);
-  std::error_code ec;
   fs::remove_all(dir, ec);
 }
 

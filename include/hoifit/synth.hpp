@@ -108,6 +108,7 @@ struct SynthOptions {
   // false, an error; true, its videos/ and cad/ are removed first (only with a synth.json,
   // the proof that they are a synthetic dataset's).
   bool replace = false;
+  unsigned threads = 0;  // the host threads that render the masks and frames (0: all)
 };
 
 // Image geometry shared by every synthetic video.
@@ -173,8 +174,9 @@ SimpleMesh synth_table_mesh(const ArticulatedModel& model, const SynthScene& sce
 
 // Writes one video folder whole (a temporary folder that replaces dir; nothing of an
 // earlier video in dir is left, and on failure dir is left as it was).
+// threads: the renderers' host threads (0: all).
 void write_synth_video(const std::filesystem::path& dir, const ArticulatedModel& model,
-                       const SynthScene& scene, const Mannequin& mannequin);
+                       const SynthScene& scene, const Mannequin& mannequin, unsigned threads = 0);
 
 // Writes out/videos/<category>/<video>/ for options.videos videos of each category and
 // out/cad/<category>/<numeric id>/ for every model of those categories, and first

@@ -568,6 +568,7 @@ int cmd_demo(const std::vector<std::string>& argv) {
   synth.seed = uint64_t(args.integer("seed", 1, 0, 9007199254740991L));
   synth.categories = args.categories("categories", "refrigerator,laptop,storage_prismatic");
   synth.replace = true;  // the demo's own data: another --frames or --seed writes it anew
+  synth.threads = common.search.threads;
   if (256 % common.search.mask_size != 0) {
     throw bad_input("--mask-size must divide the synthetic masks' 256");
   }

@@ -15,7 +15,7 @@ namespace hoifit::app {
 
 namespace {
 const char* kHelp = R"(usage: hoifit synth --out DIR [--preset clean|d3d] [--categories LIST|all]
-                    [--videos N] [--frames N] [--seed S] [--replace]
+                    [--videos N] [--frames N] [--seed S] [--threads N] [--replace]
 Writes DIR/videos/<category>/<video>/ (the D3D-HOI layout: 3d_info.txt, jointstate.txt,
 frames/, gt_mask/, smplv2d/, smplmesh/, joints3d/, body.json), DIR/cad/<category>/<id>/
 (every procedural model of the categories used, under numeric ids) and DIR/synth.json (the
@@ -27,12 +27,14 @@ made with others it refuses, since its videos would mix with these.
   --videos      videos per category (default 1)
   --frames      frames per video (default: random in 20..40)
   --seed        random seed (default 1); the same seed gives the same bytes
+  --threads     host threads that render the masks and frames (default: all)
   --replace     remove DIR/videos and DIR/cad first when DIR/synth.json records other options
 )";
 }  // namespace
 
 int cmd_synth(const std::vector<std::string>& argv) {
-  Args args(argv, {"out", "preset", "categories", "videos", "frames", "seed"}, {"help", "replace"});
+  Args args(argv, {"out", "preset", "categories", "videos", "frames", "seed", "threads"},
+            {"help", "replace"});
   if (args.has("help")) {
     std::fputs(kHelp, stdout);
     return 0;
@@ -47,6 +49,7 @@ int cmd_synth(const std::vector<std::string>& argv) {
   if (!args.has("frames")) options.frames = 0;
   options.seed = uint64_t(args.integer("seed", 1, 0, 9007199254740991L));
   options.replace = args.has("replace");
+  options.threads = unsigned(args.integer("threads", 0, 0, 1024));
   StopGuard guard;
   options.stop = stop_flag();
   std::size_t written = 0;

@@ -118,8 +118,8 @@ struct Rgb {
 };
 
 // write_synth_video's files, into the (new, empty) folder dir.
-void write_video_files(const fs::path& dir, const ArticulatedModel& model,
-                       const SynthScene& scene, const Mannequin& mannequin) {
+void write_video_files(const fs::path& dir, const ArticulatedModel& model, const SynthScene& scene,
+                       const Mannequin& mannequin, unsigned threads) {
   for (const char* sub : {"frames", "gt_mask", "smplv2d", "smplmesh", "joints3d"})
     make_dirs(dir / sub);
   const std::size_t frames = scene.motion.size();
@@ -159,8 +159,8 @@ void write_video_files(const fs::path& dir, const ArticulatedModel& model,
   for (const auto& tri : table.triangles)
     both.triangles.push_back({tri[0] + table_base, tri[1] + table_base, tri[2] + table_base});
   frame_scene->models.push_back(std::move(both));
-  auto mask_raster = make_cpu_rasterizer();
-  auto frame_raster = make_cpu_rasterizer();
+  auto mask_raster = make_cpu_rasterizer(threads);
+  auto frame_raster = make_cpu_rasterizer(threads);
   mask_raster->set_scene(mask_scene);
   frame_raster->set_scene(frame_scene);
 
@@ -256,13 +256,13 @@ void write_video_files(const fs::path& dir, const ArticulatedModel& model,
 
 }  // namespace
 
-void write_synth_video(const fs::path& dir, const ArticulatedModel& model,
-                       const SynthScene& scene, const Mannequin& mannequin) {
+void write_synth_video(const fs::path& dir, const ArticulatedModel& model, const SynthScene& scene,
+                       const Mannequin& mannequin, unsigned threads) {
   // Written whole into a temporary folder that then replaces dir: a shorter video written
   // over a longer one leaves none of its frames, and a failed write leaves the old video.
   make_dirs(dir.parent_path());
   write_folder_atomic(dir, [&](const fs::path& temp) {
-    write_video_files(temp, model, scene, mannequin);
+    write_video_files(temp, model, scene, mannequin, threads);
   });
 }
 
@@ -361,7 +361,7 @@ std::size_t write_synth_dataset(const fs::path& out, const SynthOptions& options
       check_stop();
       const SynthScene scene = make_synth_scene(models, category, v, options);
       write_synth_video(out / "videos" / category / scene.video_name, models[scene.model_index],
-                        scene, mannequin);
+                        scene, mannequin, options.threads);
       ++written;
     }
   }
