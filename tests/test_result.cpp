@@ -271,6 +271,10 @@ TEST(Result, FlatSettings) {
                                                        {"sigma_anneal_iterations", "[0,150]"},
                                                        {"only_model", "null"}};
   EXPECT_EQ(*flat, expected);
+  // 80.0 and 80 are one setting, also inside arrays; 0.5 stays 0.5.
+  EXPECT_EQ(
+      *flat_settings(R"({"w": {"mask": 80.0}, "a": [0.0, 150.0, 0.5], "x": -2.0})"),
+      (std::map<std::string, std::string>{{"w.mask", "80"}, {"a", "[0,150,0.5]"}, {"x", "-2"}}));
   EXPECT_FALSE(flat_settings("[1, 2]").has_value());
   EXPECT_FALSE(flat_settings("{").has_value());
   EXPECT_FALSE(flat_settings("").has_value());

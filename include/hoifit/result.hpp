@@ -147,8 +147,8 @@ std::optional<ModelMargin> model_margin(const FitResult& result);
 
 // A settings object (FitResult::settings_json, or options_settings_json) flattened one
 // level, for comparing two results' settings: "iterations" -> "200", an object's entries as
-// "weights.facing" -> "0.5"; values as compact JSON text. nullopt when the text is not a
-// JSON object.
+// "weights.facing" -> "0.5"; values as compact JSON text, a float with an integral value
+// as the integer (80.0 -> "80"). nullopt when the text is not a JSON object.
 std::optional<std::map<std::string, std::string>> flat_settings(const std::string& settings_json);
 
 }  // namespace hoifit

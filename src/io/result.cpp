@@ -450,15 +450,35 @@ std::optional<ModelMargin> model_margin(const FitResult& result) {
   return out;
 }
 
+namespace {
+
+// A settings value as text, a float with an integral value written as the integer (80.0 and
+// 80 are one setting; a hand-edited or another writer's file may have either).
+std::string setting_text(Json value) {
+  const auto normalise = [](auto& self, Json& v) -> void {
+    if (v.is_number_float()) {
+      const double d = v.get<double>();
+      if (std::isfinite(d) && std::floor(d) == d && std::abs(d) < 9007199254740992.0)
+        v = static_cast<std::int64_t>(d);
+    } else if (v.is_structured()) {
+      for (Json& item : v) self(self, item);
+    }
+  };
+  normalise(normalise, value);
+  return value.dump();
+}
+
+}  // namespace
+
 std::optional<std::map<std::string, std::string>> flat_settings(const std::string& settings_json) {
   const Json settings = Json::parse(settings_json, nullptr, false);
   if (!settings.is_object()) return std::nullopt;
   std::map<std::string, std::string> flat;
   for (const auto& [key, value] : settings.items()) {
     if (value.is_object()) {
-      for (const auto& [inner, x] : value.items()) flat[key + "." + inner] = x.dump();
+      for (const auto& [inner, x] : value.items()) flat[key + "." + inner] = setting_text(x);
     } else {
-      flat[key] = value.dump();
+      flat[key] = setting_text(value);
     }
   }
   return flat;
