@@ -432,6 +432,7 @@ TEST(RasterEdgeCases, NonFiniteItemIsMarkedOthersUnaffected) {
   const RasterTestbed tb = make_raster_testbed(3, 4);
   std::vector<float> v = tb.vertices;
   v[size_t(tb.items[1].vertex_offset) * 3 + 5] = std::numeric_limits<float>::quiet_NaN();
+  std::vector<std::vector<float>> silhouettes;
   for (auto& r : both_backends()) {
     r->set_scene(tb.scene);
     const RasterResult clean = r->render(tb.items, tb.vertices, {});
@@ -439,7 +440,23 @@ TEST(RasterEdgeCases, NonFiniteItemIsMarkedOthersUnaffected) {
     EXPECT_TRUE(std::isnan(bad.energy[1]));
     EXPECT_EQ(bad.energy[0], clean.energy[0]);
     EXPECT_EQ(bad.energy[2], clean.energy[2]);
+    // The debug silhouette draws the item's finite faces on both backends (the CPU drew
+    // none): the same picture, not empty.
+    RasterOptions o;
+    o.silhouette = true;
+    o.gradients = false;
+    silhouettes.push_back(r->render(tb.items, v, o).silhouette);
   }
+  ASSERT_EQ(silhouettes.size(), 2u);
+  ASSERT_EQ(silhouettes[0].size(), silhouettes[1].size());
+  const std::size_t pixels = silhouettes[0].size() / tb.items.size();
+  double covered = 0, worst = 0;
+  for (std::size_t p = pixels; p < 2 * pixels; ++p) {
+    covered += silhouettes[0][p];
+    worst = std::max(worst, double(std::abs(silhouettes[0][p] - silhouettes[1][p])));
+  }
+  EXPECT_GT(covered, 1.0);
+  EXPECT_LT(worst, 1e-4);
 }
 
 TEST(RasterEdgeCases, LargeBatchIsSplitAndBinsGrow) {

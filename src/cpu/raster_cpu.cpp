@@ -210,13 +210,11 @@ struct SoftRasterCpu<R>::Impl {
       Face<R>& fc = w.faces[f];
       fc.geom = face_geom(V2(q0.x, q0.y), V2(q1.x, q1.y), V2(q2.x, q2.y));
       edge_rows(fc);
-      if (!w.finite) {
-        fc.rmin = glm::ivec2(0);
-        fc.rmax = glm::ivec2(-1);
-      } else {
-        face_pixel_rect(q0, q1, q2, ndc_scale2, blur_pixels, int(scene->width),
-                        int(scene->height), fc.rmin, fc.rmax);
-      }
+      // A face with a non-finite vertex takes no part (face_pixel_rect), as on Vulkan; the
+      // others of a non-finite item are still drawn into the debug silhouette, as on Vulkan,
+      // though its energy and gradient are NaN (finish_item).
+      face_pixel_rect(q0, q1, q2, ndc_scale2, blur_pixels, int(scene->width), int(scene->height),
+                      fc.rmin, fc.rmax);
       uint32_t count = 0;
       if (fc.rmin.x <= fc.rmax.x && fc.rmin.y <= fc.rmax.y)
         for (int b = fc.rmin.y / kBand; b <= fc.rmax.y / kBand; ++b) {
