@@ -266,19 +266,26 @@ void write_synth_video(const fs::path& dir, const ArticulatedModel& model, const
   });
 }
 
-std::string synth_manifest_json(const SynthOptions& options) {
+namespace {
+
+// synth.json's object (synth_manifest_json).
+nlohmann::json manifest_of(const SynthOptions& options) {
   const auto optional = [](const std::optional<uint32_t>& v) {
     return v ? nlohmann::json(*v) : nlohmann::json();
   };
-  const nlohmann::json manifest = {
-      {"generator", "hoifit synth"},
-      {"hoifit_version", kHoifitVersion},
-      {"preset", options.preset == SynthPreset::Clean ? "clean" : "d3d"},
-      {"seed", options.seed},
-      {"frames", options.frames ? nlohmann::json(options.frames) : nlohmann::json()},
-      {"model_index", optional(options.model_index)},
-      {"part", optional(options.part)}};
-  return manifest.dump(2) + "\n";
+  return {{"generator", "hoifit synth"},
+          {"hoifit_version", kHoifitVersion},
+          {"preset", options.preset == SynthPreset::Clean ? "clean" : "d3d"},
+          {"seed", options.seed},
+          {"frames", options.frames ? nlohmann::json(options.frames) : nlohmann::json()},
+          {"model_index", optional(options.model_index)},
+          {"part", optional(options.part)}};
+}
+
+}  // namespace
+
+std::string synth_manifest_json(const SynthOptions& options) {
+  return manifest_of(options).dump(2) + "\n";
 }
 
 namespace {
@@ -286,7 +293,7 @@ namespace {
 // Before anything is written: out may take this dataset (see write_synth_dataset).
 void check_or_clear_dataset(const fs::path& out, const SynthOptions& options) {
   const fs::path manifest_path = out / "synth.json";
-  const nlohmann::json wanted = nlohmann::json::parse(synth_manifest_json(options));
+  const nlohmann::json wanted = manifest_of(options);
   std::error_code ec;
   if (!fs::exists(manifest_path, ec)) {
     // Without synth.json, videos or CAD models already there are someone else's (or an older
